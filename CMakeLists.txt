@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.22)
+project(selfloc VERSION 0.1.0 LANGUAGES C CXX)  # C: FindMPI (pulled in by PCL -> VTK) needs it
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(SELFLOC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(SELFLOC_UNIT_TESTS_ONLY "Build only the layers and their unit tests (the sanitizer pass)" OFF)
+option(SELFLOC_WITH_PCL "Build the PCL ICP peer (sensors/laser/pcl_icp.cpp)" ON)
+
+add_compile_options(-Wall -Wextra)
+# GCC 12 reports -Wrestrict false positives inside std::string's operator+ (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
+if(SELFLOC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(engine)
+add_subdirectory(sensors)
+add_subdirectory(robot)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(NOT SELFLOC_UNIT_TESTS_ONLY)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,11 @@
+# selfloc::engine: sensor-independent geometry, candidates, scoring, matching. Eigen + oneTBB only.
+add_library(selfloc_engine
+  corner.cpp
+  candidates.cpp
+  evaluation.cpp
+  matcher.cpp
+  refinement.cpp
+)
+add_library(selfloc::engine ALIAS selfloc_engine)
+target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(selfloc_engine PUBLIC Eigen3::Eigen TBB::tbb)

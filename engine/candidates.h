@@ -1,0 +1,76 @@
+#pragma once
+// Transformation candidates (paper section 4): "a transformation is a roto-translation that brings at
+// least one angle of M2 on an equal angle of M1". The four generators of the paper differ in which
+// angles (corners) they look at.
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/corner.h"
+
+namespace selfloc {
+
+enum class Generator {
+  Successive,     // corners of segments i, i+1 (scan order)
+  Random,         // corners of random pairs among the longest segments, widening to shorter ones
+  Perpendicular,  // corners of a principal-direction segment and a normal-direction segment
+  All,            // every corner
+};
+
+Generator parseGenerator(const std::string& name);  // "successive", "random", "perpendicular", "all"
+std::string generatorName(Generator g);
+
+struct GeneratorOptions {
+  // A corner of M2 is tried on a corner of M1 when their amplitudes differ by less than this (radians).
+  double amplitude_tolerance = 0.1745329252;  // 10 degrees
+  // Orientation histogram: K buckets over [0, pi); segments within `histogram_spread` buckets of the
+  // principal (normal) bucket count as principal (normal), so a direction that straddles a bucket
+  // boundary is not lost.
+  int histogram_buckets = 36;
+  int histogram_spread = 1;
+  // Random picks: the pool starts with the `random_initial_pool` longest segments and doubles each stage;
+  // each stage draws `random_draws_per_segment` * pool pairs with probability proportional to the
+  // product of their lengths.
+  std::size_t random_initial_pool = 8;
+  std::size_t random_draws_per_segment = 4;
+  void validate() const;
+};
+
+struct Candidate {
+  Pose2 T_1_2;         // maps M2 coordinates into M1's frame
+  int corner1 = -1;    // index into M1's corner list (-1 for the prior)
+  int corner2 = -1;    // index into M2's corner list
+};
+
+// The orientation histogram of section 4: bucket k holds the segments with orientation in
+// [k pi/K, (k+1) pi/K); its value is the sum of their lengths.
+struct OrientationHistogram {
+  std::vector<double> length;                 // per bucket, metres
+  std::vector<std::vector<int>> segments;     // per bucket, segment indices
+  int principal = 0;                          // bucket of maximum length
+  int normal() const { return (principal + static_cast<int>(length.size()) / 2) % static_cast<int>(length.size()); }
+};
+OrientationHistogram orientationHistogram(const std::vector<Segment>& segments, int buckets);
+
+// Corners that a (non-random) generator looks at.
+std::vector<Corner> successiveGeneratorCorners(const std::vector<Segment>& segments,
+                                               const CornerOptions& corners);
+std::vector<Corner> perpendicularGeneratorCorners(const std::vector<Segment>& segments,
+                                                  const CornerOptions& corners,
+                                                  const GeneratorOptions& options);
+
+// One stage of the random generator: corners among the `pool` longest segments, drawn with rng.
+std::vector<Corner> randomGeneratorCorners(const std::vector<Segment>& segments, std::size_t pool,
+                                           const CornerOptions& corners,
+                                           const GeneratorOptions& options, std::mt19937& rng);
+
+// Union of corner lists without repeating a segment pair (first occurrence kept, order preserved).
+std::vector<Corner> mergeCorners(const std::vector<std::vector<Corner>>& lists);
+
+// Every pairing of a corner of M1 with a corner of M2 of similar amplitude, in (corner1, corner2)
+// order, appended to `out`.
+void pairCorners(const std::vector<Corner>& corners1, const std::vector<Corner>& corners2,
+                 double amplitude_tolerance, std::vector<Candidate>& out);
+
+}  // namespace selfloc

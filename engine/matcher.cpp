@@ -1,0 +1,235 @@
+#include "engine/matcher.h"
+
+#include <algorithm>
+#include <random>
+#include <sstream>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_reduce.h>
+
+#include "engine/error.h"
+
+namespace selfloc {
+
+Method Method::parse(const std::string& text) {
+  Method m;
+  m.generators.clear();
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, '+')) {
+    const Generator g = parseGenerator(part);
+    if (std::find(m.generators.begin(), m.generators.end(), g) == m.generators.end())
+      m.generators.push_back(g);
+  }
+  if (m.generators.empty()) throw InvalidArgument("empty method name");
+  return m;
+}
+
+std::string Method::name() const {
+  std::string out;
+  for (Generator g : generators) {
+    if (!out.empty()) out += '+';
+    out += generatorName(g);
+  }
+  return out;
+}
+
+void MatcherOptions::validate() const {
+  if (method.generators.empty()) throw InvalidArgument("matcher method has no generator");
+  corners.validate();
+  generators.validate();
+  test.validate();
+  refine.validate();
+  if (refine_top < 1) throw InvalidArgument("refine_top must be >= 1");
+  if (threads < 0) throw InvalidArgument("threads must be >= 0");
+}
+
+namespace {
+
+bool better(const ScoredCandidate& a, const ScoredCandidate& b) {
+  return a.measure > b.measure || (a.measure == b.measure && a.index < b.index);
+}
+
+// Keeps the best `top` of `v` under `better` (a total order, so the result does not depend on how the
+// candidates were split among threads).
+void keepTop(std::vector<ScoredCandidate>& v, std::size_t top) {
+  if (v.size() > top) {
+    std::nth_element(v.begin(), v.begin() + top, v.end(), better);
+    v.resize(top);
+  }
+  std::sort(v.begin(), v.end(), better);
+}
+
+std::vector<ScoredCandidate> scoreRange(const SegmentIndex& index, const std::vector<Segment>& m2,
+                                        const std::vector<Candidate>& candidates,
+                                        const MatchTestOptions& test, std::size_t top,
+                                        std::size_t begin, std::size_t end,
+                                        EvaluationScratch& scratch) {
+  std::vector<ScoredCandidate> best;
+  best.reserve(2 * top + 1);
+  for (std::size_t i = begin; i < end; ++i) {
+    const double m = measureTransform(index, m2, candidates[i].T_1_2, test, scratch);
+    if (m <= 0) continue;
+    best.push_back({m, i});
+    if (best.size() >= 2 * top) keepTop(best, top);
+  }
+  keepTop(best, top);
+  return best;
+}
+
+bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
+  return std::hypot(a.x - b.x, a.y - b.y) < dt && std::abs(wrapAngle(a.theta - b.theta)) < dr;
+}
+
+}  // namespace
+
+std::vector<ScoredCandidate> evaluateSerial(const SegmentIndex& index, const std::vector<Segment>& m2,
+                                            const std::vector<Candidate>& candidates,
+                                            const MatchTestOptions& test, std::size_t top) {
+  EvaluationScratch scratch;
+  return scoreRange(index, m2, candidates, test, top, 0, candidates.size(), scratch);
+}
+
+Matcher::Matcher(MatcherOptions options) : options_(std::move(options)) {
+  options_.validate();
+  arena_ = options_.threads > 0 ? std::make_unique<tbb::task_arena>(options_.threads)
+                                : std::make_unique<tbb::task_arena>();
+}
+Matcher::~Matcher() = default;
+Matcher::Matcher(Matcher&&) noexcept = default;
+Matcher& Matcher::operator=(Matcher&&) noexcept = default;
+
+int Matcher::threads() const { return arena_->max_concurrency(); }
+
+std::vector<ScoredCandidate> Matcher::evaluate(const SegmentIndex& index,
+                                               const std::vector<Segment>& m2,
+                                               const std::vector<Candidate>& candidates,
+                                               std::size_t top) const {
+  if (threads() == 1) return evaluateSerial(index, m2, candidates, options_.test, top);
+  tbb::enumerable_thread_specific<EvaluationScratch> scratch;
+  std::vector<ScoredCandidate> result;
+  arena_->execute([&] {
+    result = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, candidates.size(), 16), std::vector<ScoredCandidate>{},
+        [&](const tbb::blocked_range<std::size_t>& r, std::vector<ScoredCandidate> acc) {
+          auto part = scoreRange(index, m2, candidates, options_.test, top, r.begin(), r.end(),
+                                 scratch.local());
+          acc.insert(acc.end(), part.begin(), part.end());
+          keepTop(acc, top);
+          return acc;
+        },
+        [&](std::vector<ScoredCandidate> a, const std::vector<ScoredCandidate>& b) {
+          a.insert(a.end(), b.begin(), b.end());
+          keepTop(a, top);
+          return a;
+        });
+  });
+  return result;
+}
+
+MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
+                           const std::optional<Prior>& prior) const {
+  MatchResult result;
+  result.T_1_2 = prior ? prior->T_1_2 : Pose2();
+  const auto& s1 = m1.segments;
+  const auto& s2 = m2.segments;
+  const double shorter = std::min(m1.totalLength(), m2.totalLength());
+  if (s1.empty() || s2.empty()) return result;
+
+  const SegmentIndex index(s1, std::max(options_.test.max_distance, options_.refine.test.max_distance));
+  const std::size_t pool_top = 8 * options_.refine_top;
+
+  std::vector<Candidate> candidates;
+  if (prior) candidates.push_back({prior->T_1_2, -1, -1});
+  auto addCorners = [&](const std::vector<Corner>& c1, const std::vector<Corner>& c2) {
+    result.corners1 += c1.size();
+    result.corners2 += c2.size();
+    const std::size_t before = candidates.size();
+    pairCorners(c1, c2, options_.generators.amplitude_tolerance, candidates);
+    if (prior) {
+      auto keep = [&](const Candidate& c) {
+        return c.corner1 < 0 || near(c.T_1_2, prior->T_1_2, prior->max_translation, prior->max_rotation);
+      };
+      candidates.erase(std::stable_partition(candidates.begin() + before, candidates.end(), keep),
+                       candidates.end());
+    }
+  };
+
+  // Deterministic generators contribute one corner list each (merged so a corner found by two
+  // generators is tried once).
+  std::vector<std::vector<Corner>> lists1, lists2;
+  bool random = false;
+  for (Generator g : options_.method.generators) {
+    switch (g) {
+      case Generator::Successive:
+        lists1.push_back(successiveGeneratorCorners(s1, options_.corners));
+        lists2.push_back(successiveGeneratorCorners(s2, options_.corners));
+        break;
+      case Generator::Perpendicular:
+        lists1.push_back(perpendicularGeneratorCorners(s1, options_.corners, options_.generators));
+        lists2.push_back(perpendicularGeneratorCorners(s2, options_.corners, options_.generators));
+        break;
+      case Generator::All:
+        lists1.push_back(allCorners(s1, options_.corners));
+        lists2.push_back(allCorners(s2, options_.corners));
+        break;
+      case Generator::Random:
+        random = true;
+        break;
+    }
+  }
+  if (!lists1.empty()) addCorners(mergeCorners(lists1), mergeCorners(lists2));
+  std::vector<ScoredCandidate> best = evaluate(index, s2, candidates, pool_top);
+  result.candidates_evaluated = candidates.size();
+
+  // Random picks among the longest segments, widening the pool to shorter segments until the best match
+  // is good enough or every segment is in the pool.
+  if (random) {
+    std::mt19937 rng(options_.random_seed);
+    const std::size_t largest = std::max(s1.size(), s2.size());
+    for (std::size_t pool = options_.generators.random_initial_pool;; pool *= 2) {
+      const std::size_t start = candidates.size();
+      addCorners(randomGeneratorCorners(s1, pool, options_.corners, options_.generators, rng),
+                 randomGeneratorCorners(s2, pool, options_.corners, options_.generators, rng));
+      const std::vector<Candidate> stage(candidates.begin() + start, candidates.end());
+      auto scored = evaluate(index, s2, stage, pool_top);
+      for (auto& s : scored) s.index += start;
+      best.insert(best.end(), scored.begin(), scored.end());
+      keepTop(best, pool_top);
+      result.candidates_evaluated += stage.size();
+      const bool good = !best.empty() && best.front().measure >= options_.random_good_fraction * shorter;
+      if (good || pool >= largest) break;
+    }
+  }
+  result.candidates_generated = candidates.size();
+  if (best.empty()) return result;
+
+  // Non-maximum suppression: many corner pairs vote for the same solution; refine distinct ones only.
+  std::vector<std::size_t> distinct;
+  for (const auto& sc : best) {
+    const Pose2& T = candidates[sc.index].T_1_2;
+    bool dup = false;
+    for (std::size_t k : distinct)
+      dup = dup || near(T, candidates[k].T_1_2, options_.nms_translation, options_.nms_rotation);
+    if (!dup) distinct.push_back(sc.index);
+    if (distinct.size() >= options_.refine_top) break;
+  }
+
+  EvaluationScratch scratch;
+  double best_measure = -1;
+  for (std::size_t k : distinct) {
+    const RefineResult r = refineTransform(index, s2, candidates[k].T_1_2, options_.refine, scratch);
+    Pose2 T = r.T_1_2;
+    if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = candidates[k].T_1_2;
+    const double m = measureTransform(index, s2, T, options_.test, scratch);
+    ++result.candidates_refined;
+    if (m > best_measure) best_measure = m, result.T_1_2 = T;
+  }
+  result.measure = best_measure;
+  result.measure_fraction = shorter > 0 ? best_measure / shorter : 0.0;
+  result.found = best_measure > 0;
+  return result;
+}
+
+}  // namespace selfloc

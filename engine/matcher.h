@@ -1,0 +1,100 @@
+#pragma once
+// Integration of two partial maps (paper section 4): generate candidate transformations from corners,
+// evaluate every candidate in parallel, refine the best few by least squares and keep the best.
+// The result is identical at every thread count: the reduction orders candidates by (measure
+// descending, candidate index ascending), a total order, so any split of the work gives the same winner.
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <tbb/task_arena.h>
+
+#include "engine/candidates.h"
+#include "engine/error.h"
+#include "engine/evaluation.h"
+#include "engine/refinement.h"
+
+
+namespace selfloc {
+
+// Which corners the matcher looks at: one generator or the union of several.
+struct Method {
+  std::vector<Generator> generators{Generator::All};
+  static Method parse(const std::string& text);  // "all", "successive+perpendicular", ...
+  std::string name() const;
+};
+
+// A prior on T_1_2 (e.g. from odometry): only candidates within the gate are evaluated, and the prior
+// itself is a candidate.
+struct Prior {
+  Pose2 T_1_2;
+  double max_translation = 0.6;       // metres
+  double max_rotation = 0.2617993878; // radians (15 degrees)
+};
+
+struct MatcherOptions {
+  Method method;
+  CornerOptions corners;
+  GeneratorOptions generators;
+  MatchTestOptions test;     // the measure's segment tests
+  RefineOptions refine;
+  std::size_t refine_top = 4;  // distinct best candidates refined (after non-maximum suppression)
+  double nms_translation = 0.3;        // metres: candidates closer than this and ...
+  double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
+  // Random generator: stop widening once the best measure reaches this fraction of the shorter map.
+  double random_good_fraction = 0.5;
+  unsigned random_seed = 42;
+  int threads = 0;  // 0: all cores (oneTBB default); the matcher owns its task_arena
+  void validate() const;
+};
+
+struct MatchResult {
+  Pose2 T_1_2;              // pose of M2's frame in M1's frame (maps M2 points into M1)
+  double measure = 0.0;     // metres of M1 matched by M2 moved by T_1_2
+  double measure_fraction = 0.0;  // measure / min(total length of M1, total length of M2)
+  bool found = false;       // false when no candidate matched anything (T_1_2 is then the prior or identity)
+  std::size_t corners1 = 0, corners2 = 0;
+  std::size_t candidates_generated = 0;
+  std::size_t candidates_evaluated = 0;
+  std::size_t candidates_refined = 0;
+};
+
+// One scored candidate.
+struct ScoredCandidate {
+  double measure = 0.0;
+  std::size_t index = 0;  // position in the candidate list
+};
+
+class Matcher {
+ public:
+  explicit Matcher(MatcherOptions options = {});
+  ~Matcher();
+  Matcher(Matcher&&) noexcept;
+  Matcher& operator=(Matcher&&) noexcept;
+
+  const MatcherOptions& options() const { return options_; }
+  int threads() const;
+
+  // Integrates M2 onto M1: returns T_1_2 and how much work was done.
+  MatchResult match(const PartialMap& m1, const PartialMap& m2,
+                    const std::optional<Prior>& prior = std::nullopt) const;
+
+  // The evaluation kernel: scores every candidate (in the matcher's arena) and returns the best `top`
+  // ordered by (measure desc, index asc). Exposed for benchmarks and the serial-equality tests.
+  std::vector<ScoredCandidate> evaluate(const SegmentIndex& index, const std::vector<Segment>& m2,
+                                        const std::vector<Candidate>& candidates,
+                                        std::size_t top) const;
+
+ private:
+  MatcherOptions options_;
+  std::unique_ptr<tbb::task_arena> arena_;
+};
+
+// The serial reference of Matcher::evaluate.
+std::vector<ScoredCandidate> evaluateSerial(const SegmentIndex& index, const std::vector<Segment>& m2,
+                                            const std::vector<Candidate>& candidates,
+                                            const MatchTestOptions& test, std::size_t top);
+
+}  // namespace selfloc

@@ -1,0 +1,69 @@
+#include "engine/refinement.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "engine/error.h"
+
+namespace selfloc {
+
+void RefineOptions::validate() const {
+  if (iterations < 0) throw InvalidArgument("refine iterations must be >= 0");
+  test.validate();
+}
+
+RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segment>& m2,
+                             const Pose2& T0, const RefineOptions& options,
+                             EvaluationScratch& scratch) {
+  const auto& m1 = index.segments();
+  RefineResult result{T0, 0, 0, false};
+  Pose2 T = T0;
+  scratch.reset(m1.size());
+  for (int it = 0; it < options.iterations; ++it) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    std::size_t pairs = 0;
+    SegmentMatch m;
+    for (const Segment& seg : m2) {
+      const Segment q = seg.transformed(T);
+      index.forEachNear(q, scratch.stamp, scratch.epoch, [&](std::uint32_t i) {
+        if (!matchSegments(m1[i], q, options.test, m)) return;
+        ++pairs;
+        const Segment& s1 = m1[i];
+        const Vec2 u = s1.unitDirection();
+        const Vec2 n(-u.y(), u.x());
+        // The two ends of the overlap, as points p of the moved M2 segment: residual = signed
+        // distance to the M1 line. The step moves p to R(dth) p + dt, so dp/dth = perp(p).
+        for (const auto& [t, d] : {std::pair{m.t_lo, m.d_lo}, std::pair{m.t_hi, m.d_hi}}) {
+          const Vec2 p = s1.a + t * u + d * n;
+          const Vec2 dR(-p.y(), p.x());
+          const Eigen::Vector3d J(n.x(), n.y(), n.dot(dR));
+          const double w = m.overlap;
+          H += w * J * J.transpose();
+          g += w * J * d;
+        }
+      });
+    }
+    result.pairs = pairs;
+    result.iterations = it + 1;
+    // Three parameters need constraints in two independent directions plus rotation: check the
+    // normal matrix is well conditioned before trusting the step.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(H);
+    if (pairs < 2 || eig.eigenvalues()(0) < 1e-6 * std::max(1.0, eig.eigenvalues()(2))) {
+      if (it == 0) return result;  // degenerate from the start: keep T0
+      break;
+    }
+    const Eigen::Vector3d delta = -H.ldlt().solve(g);
+    // The step is a small motion applied on the left (in M1's frame): x' = R(dth) x + dt.
+    const Pose2 step(delta(0), delta(1), delta(2));
+    T = step * T;
+    if (std::hypot(delta(0), delta(1)) < options.converged_translation &&
+        std::abs(delta(2)) < options.converged_rotation)
+      break;
+  }
+  result.T_1_2 = T;
+  result.ok = true;
+  return result;
+}
+
+}  // namespace selfloc

@@ -1,0 +1,51 @@
+#pragma once
+// Line segments and partial maps: the paper's sensor-independent map representation (section 4:
+// "the devised localization method is actually independent from the sensor ... provided that they are
+// sets of segments").
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "engine/pose2.h"
+
+namespace selfloc {
+
+struct Segment {
+  Vec2 a = Vec2::Zero();
+  Vec2 b = Vec2::Zero();
+
+  double length() const { return (b - a).norm(); }
+  Vec2 midpoint() const { return 0.5 * (a + b); }
+  Vec2 unitDirection() const { return (b - a).normalized(); }
+  // Direction of a -> b in (-pi, pi].
+  double direction() const { return std::atan2(b.y() - a.y(), b.x() - a.x()); }
+  // Undirected orientation in [0, pi): what the orientation histogram of section 4 buckets.
+  double orientation() const {
+    double o = std::fmod(direction(), std::numbers::pi);
+    return o < 0 ? o + std::numbers::pi : o;
+  }
+  Segment transformed(const Pose2& T) const { return {T.apply(a), T.apply(b)}; }
+};
+
+// Smallest angle between two undirected orientations, in [0, pi/2].
+inline double orientationDifference(double o1, double o2) {
+  double d = std::fmod(std::abs(o1 - o2), std::numbers::pi);
+  return d > std::numbers::pi / 2 ? std::numbers::pi - d : d;
+}
+
+// A partial map: the segments one robot saw from one place (or several places, already placed), in the
+// frame of `origin`'s robot. Segments keep the order they were extracted in (scan order for a laser),
+// which the "successive segments" generator relies on.
+struct PartialMap {
+  std::vector<Segment> segments;
+  Pose2 origin;          // pose of the map frame in the world, when known (reference or estimate)
+  double stamp = 0.0;    // seconds
+
+  double totalLength() const {
+    double s = 0;
+    for (const auto& seg : segments) s += seg.length();
+    return s;
+  }
+};
+
+}  // namespace selfloc

@@ -1,0 +1,20 @@
+# selfloc::robot: protocols, reports and the `selfloc` command. May include sensors/ and engine/.
+add_library(selfloc_robot
+  atomic_file.cpp
+  cli_args.cpp
+  json_writer.cpp
+  svg.cpp
+  pairs_protocol.cpp
+  progress.cpp
+)
+add_library(selfloc::robot ALIAS selfloc_robot)
+target_link_libraries(selfloc_robot PUBLIC selfloc::sensors)
+if(TARGET selfloc_pcl_icp)
+  target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
+  target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)
+endif()
+
+if(NOT SELFLOC_UNIT_TESTS_ONLY)
+  add_executable(selfloc selfloc_main.cpp)
+  target_link_libraries(selfloc PRIVATE selfloc::robot)
+endif()

@@ -1,0 +1,270 @@
+// The `selfloc` command: one subcommand per job (see `selfloc --help`).
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "engine/error.h"
+#include "engine/matcher.h"
+#include "robot/atomic_file.h"
+#include "robot/cli_args.h"
+#include "robot/pairs_protocol.h"
+#include "robot/progress.h"
+#include "robot/svg.h"
+#include "sensors/laser/carmen_log.h"
+#include "sensors/laser/segment_extraction.h"
+#include "sensors/sim/laser_sim.h"
+
+namespace selfloc {
+namespace {
+
+using cli::Args;
+using cli::CommandSpec;
+
+const cli::OptionSpec kSkipBad{"skip-bad-lines", "", "skip malformed log lines (and say how many) instead of failing", ""};
+const cli::OptionSpec kThreads{"threads", "N", "worker threads of the matcher's own arena (0: all cores)", "1"};
+const cli::OptionSpec kMethod{"method", "NAME",
+                              "transformation generators: successive, random, perpendicular, all, "
+                              "a '+'-joined union of them, or default",
+                              "default"};
+
+laser::CarmenLog readLog(const Args& a, const std::string& path) {
+  laser::ReadOptions ro;
+  ro.skip_bad_lines = a.flag("skip-bad-lines");
+  laser::CarmenLog log = laser::readCarmenLog(path, ro);
+  if (log.skipped_lines > 0)
+    std::fprintf(stderr, "selfloc: warning: skipped %zu malformed line(s) of %s (first: %s)\n",
+                 log.skipped_lines, path.c_str(),
+                 log.skipped_messages.empty() ? "?" : log.skipped_messages.front().c_str());
+  return log;
+}
+
+std::size_t scanIndex(const laser::CarmenLog& log, const std::string& text, const std::string& what) {
+  const long k = cli::parseInt(text, what);
+  if (k < 0 || static_cast<std::size_t>(k) >= log.scans.size())
+    throw InvalidArgument(what + " = " + text + " is out of range: " + log.path + " has " +
+                          std::to_string(log.scans.size()) + " scans (0.." +
+                          std::to_string(log.scans.size() - 1) + ")");
+  return static_cast<std::size_t>(k);
+}
+
+MatcherOptions matcherOptions(const Args& a) {
+  MatcherOptions o;
+  const std::string m = a.get("method");
+  o.method = m == "default" ? defaultMethod() : Method::parse(m);
+  o.threads = static_cast<int>(a.getInt("threads"));
+  return o;
+}
+
+// ---- match ----
+const CommandSpec kMatchSpec{
+    "match", "LOG I J", "Integrates the partial map of scan J onto that of scan I (paper section 4).",
+    {"LOG", "I", "J"},
+    {kMethod, kThreads, {"svg", "FILE", "draw scan I's segments and scan J's moved onto them (SVG)", ""}, kSkipBad},
+    "Prints T_IJ (the pose of scan J in the frame of scan I) as x y theta, its measure (metres of\n"
+    "scan I's segments matched), the number of candidates evaluated and the time. When the log\n"
+    "carries reference poses, the error against them is printed too."};
+
+int runMatch(const Args& a) {
+  const auto log = readLog(a, a.positional(0));
+  const std::size_t i = scanIndex(log, a.positional(1), "I"), j = scanIndex(log, a.positional(2), "J");
+  const Matcher matcher(matcherOptions(a));
+  const auto t0 = std::chrono::steady_clock::now();
+  const PartialMap m1 = laser::extractPartialMap(log.scans[i].scan);
+  const PartialMap m2 = laser::extractPartialMap(log.scans[j].scan);
+  const MatchResult r = matcher.match(m1, m2);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const Pose2 truth = relativePose(log.scans[i].pose, log.scans[j].pose);
+  const PoseError e = poseError(truth, r.T_1_2);
+  std::printf("transform   x=%.4f m  y=%.4f m  theta=%.3f deg%s\n", r.T_1_2.x, r.T_1_2.y,
+              radToDeg(r.T_1_2.theta), r.found ? "" : "  (no match found)");
+  std::printf("measure     %.3f m matched (%.0f%% of the shorter map)\n", r.measure, 100 * r.measure_fraction);
+  std::printf("candidates  %zu evaluated, %zu refined; corners %zu / %zu; segments %zu / %zu\n",
+              r.candidates_evaluated, r.candidates_refined, r.corners1, r.corners2, m1.segments.size(),
+              m2.segments.size());
+  std::printf("time        %.3f ms (segment extraction included), %d thread(s)\n", ms, matcher.threads());
+  std::printf("reference   x=%.4f m  y=%.4f m  theta=%.3f deg  error %.3f m / %.3f deg\n", truth.x,
+              truth.y, radToDeg(truth.theta), e.trans, radToDeg(e.rot));
+  if (const auto path = a.maybe("svg")) {
+    SvgPicture pic;
+    pic.segments(m1.segments, "#2471a3", 0.05);
+    std::vector<Segment> moved;
+    for (const auto& s : m2.segments) moved.push_back(s.transformed(r.T_1_2));
+    pic.segments(moved, "#c0392b", 0.03);
+    pic.pose(Pose2(), "#2471a3");
+    pic.pose(r.T_1_2, "#c0392b");
+    writeFileAtomically(*path, pic.str());
+    std::printf("wrote %s (blue: scan %zu, red: scan %zu moved by the transform)\n", path->c_str(), i, j);
+  }
+  return 0;
+}
+
+// ---- segments ----
+const CommandSpec kSegmentsSpec{
+    "segments", "LOG I", "Extracts the segments of scan I and draws them over the scan's points.",
+    {"LOG", "I"},
+    {{"svg", "FILE", "write the picture to FILE (SVG)", ""}, kSkipBad},
+    "Prints one line per segment: first and last ray, end points (metres, robot frame), length, RMS."};
+
+int runSegments(const Args& a) {
+  const auto log = readLog(a, a.positional(0));
+  const std::size_t i = scanIndex(log, a.positional(1), "I");
+  const auto& scan = log.scans[i].scan;
+  const auto segs = laser::extractScanSegments(scan);
+  std::printf("scan %zu: %zu rays, %zu segments\n", i, scan.size(), segs.size());
+  for (const auto& s : segs)
+    std::printf("  rays %3zu-%3zu  (%7.3f, %7.3f) -> (%7.3f, %7.3f)  %.2f m  rms %.3f m\n", s.first_ray,
+                s.last_ray, s.segment.a.x(), s.segment.a.y(), s.segment.b.x(), s.segment.b.y(),
+                s.segment.length(), s.rms);
+  if (const auto path = a.maybe("svg")) {
+    SvgPicture pic;
+    std::vector<Vec2> pts;
+    for (std::size_t k = 0; k < scan.size(); ++k)
+      if (scan.valid(k)) pts.push_back(scan.point(k));
+    std::vector<Segment> lines;
+    for (const auto& s : segs) lines.push_back(s.segment);
+    pic.points(pts, "#888");
+    pic.segments(lines, "#c0392b");
+    pic.pose(Pose2(), "#2471a3");
+    writeFileAtomically(*path, pic.str());
+    std::printf("wrote %s\n", path->c_str());
+  }
+  return 0;
+}
+
+// ---- pairs ----
+const CommandSpec kPairsSpec{
+    "pairs", "LOG",
+    "Protocol P1 (pairs-1m) of BENCHMARK.md: integrates scan j onto scan i for every pair about 1 m\n"
+    "apart and scores the result against the log's reference poses.",
+    {"LOG"},
+    {{"prior", "none|noisy", "initial guess: identity (none) or truth perturbed by U[-0.3,0.3] m, U[-10,10] deg", "none"},
+     {"spacing", "METRES", "distance between the reference positions of i and j", "1.0"},
+     kMethod,
+     kThreads,
+     {"json", "FILE", "also write the figures (and every pair) as JSON", ""},
+     {"limit", "N", "only the first N pairs (0: all)", "0"},
+     kSkipBad},
+    "Methods: the paper's generators (successive, random, perpendicular, all), unions such as\n"
+    "successive+perpendicular, default (the best on the shared logs), or the peer pcl-icp (PCL's\n"
+    "IterativeClosestPoint on the raw points, 2-D). A pair is correct when the error is < 0.15 m\n"
+    "and < 3 deg. Times include the segment extraction of both scans, not the parsing."};
+
+int runPairsCommand(const Args& a) {
+  const auto log = readLog(a, a.positional(0));
+  PairsOptions o;
+  o.prior = parsePriorKind(a.get("prior"));
+  o.spacing = a.getDouble("spacing");
+  if (!(o.spacing > 0)) throw InvalidArgument("--spacing must be > 0");
+  o.method = a.get("method");
+  o.threads = static_cast<int>(a.getInt("threads"));
+  const long limit = a.getInt("limit");
+  if (limit < 0) throw InvalidArgument("--limit must be >= 0");
+  o.limit = static_cast<std::size_t>(limit);
+  ProgressBar bar("pairs", 0);
+  std::unique_ptr<ProgressBar> progress;
+  const PairsReport r = runPairs(log, o, [&](std::size_t done, std::size_t total) {
+    if (!progress) progress = std::make_unique<ProgressBar>("pairs", total);
+    progress->update(done);
+  });
+  progress.reset();
+  std::cout << pairsTable(r);
+  if (const auto path = a.maybe("json")) {
+    writeFileAtomically(*path, pairsJson(r));
+    std::printf("wrote %s\n", path->c_str());
+  }
+  return 0;
+}
+
+// ---- simulate ----
+const CommandSpec kSimulateSpec{
+    "simulate", "PLAN OUT_LOG",
+    "Drives a simulated robot along a floor plan's waypoints and writes the laser log (CARMEN, with\n"
+    "reference poses on FLASER lines and drifting odometry).",
+    {"PLAN", "OUT_LOG"},
+    {{"passes", "N", "drive the route N times", "1"},
+     {"closed", "DOORS", "doors closed on each pass: ';' between passes, ',' between doors, e.g. 'd1,d2;d3'", ""},
+     {"rays", "N", "rays over the 180 degree fan", "361"},
+     {"seed", "N", "random seed of the range and odometry noise", "1"}},
+    ""};
+
+int runSimulate(const Args& a) {
+  const sim::FloorPlan plan = sim::readFloorPlan(a.positional(0));
+  sim::LaserSimOptions o;
+  o.passes = static_cast<int>(a.getInt("passes"));
+  o.rays = static_cast<std::size_t>(a.getInt("rays"));
+  o.seed = static_cast<std::uint32_t>(a.getInt("seed"));
+  if (o.passes < 1) throw InvalidArgument("--passes must be >= 1");
+  if (o.rays < 3) throw InvalidArgument("--rays must be >= 3");
+  for (std::string passes = a.get("closed"); !passes.empty();) {
+    const auto semi = passes.find(';');
+    std::string one = passes.substr(0, semi);
+    passes = semi == std::string::npos ? "" : passes.substr(semi + 1);
+    std::vector<std::string> doors;
+    for (std::size_t p = 0; !one.empty(); ) {
+      const auto comma = one.find(',', p);
+      doors.push_back(one.substr(0, comma));
+      one = comma == std::string::npos ? "" : one.substr(comma + 1);
+    }
+    o.closed_doors_per_pass.push_back(doors);
+  }
+  const laser::CarmenLog log = sim::simulateLog(plan, o);
+  laser::writeCarmenLog(a.positional(1), log);
+  std::printf("wrote %s: %zu scans of %zu rays\n", a.positional(1).c_str(), log.scans.size(), o.rays);
+  return 0;
+}
+
+struct Command {
+  const CommandSpec* spec;
+  int (*run)(const Args&);
+};
+const Command kCommands[] = {
+    {&kMatchSpec, runMatch},
+    {&kSegmentsSpec, runSegments},
+    {&kPairsSpec, runPairsCommand},
+    {&kSimulateSpec, runSimulate},
+};
+
+void printUsage(std::FILE* f) {
+  std::fprintf(f,
+               "selfloc: self-localization of mobile robots by map matching (Gini et al.)\n\n"
+               "usage: selfloc COMMAND [arguments] [options]    (selfloc COMMAND --help for details)\n\n"
+               "commands:\n");
+  for (const auto& c : kCommands) {
+    std::string first = c.spec->summary.substr(0, c.spec->summary.find('\n'));
+    std::fprintf(f, "  %-10s %s\n", c.spec->name.c_str(), first.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace selfloc
+
+int main(int argc, char** argv) {
+  using namespace selfloc;
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+      !std::strcmp(argv[1], "help")) {
+    printUsage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  for (const auto& c : kCommands) {
+    if (c.spec->name != argv[1]) continue;
+    try {
+      const cli::Args args(*c.spec, argc, argv, 2);
+      if (args.help()) {
+        std::fputs(cli::helpText(*c.spec).c_str(), stdout);
+        return 0;
+      }
+      return c.run(args);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "selfloc: error: %s\n", e.what());
+      return 1;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "selfloc: error: unexpected: %s\n", e.what());
+      return 1;
+    }
+  }
+  std::fprintf(stderr, "selfloc: error: unknown command '%s' (see selfloc --help)\n", argv[1]);
+  return 2;
+}

@@ -1,0 +1,23 @@
+# selfloc::sensors: raw sensor data -> engine inputs. May include engine/, never robot/.
+add_library(selfloc_sensors
+  laser/scan.cpp
+  laser/carmen_log.cpp
+  laser/segment_extraction.cpp
+  sim/floor_plan.cpp
+  sim/laser_sim.cpp
+)
+add_library(selfloc::sensors ALIAS selfloc_sensors)
+target_link_libraries(selfloc_sensors PUBLIC selfloc::engine PRIVATE ZLIB::ZLIB)
+
+# PCL is slow to compile: it is confined to this one translation unit and its own target.
+if(SELFLOC_WITH_PCL AND NOT SELFLOC_UNIT_TESTS_ONLY)
+  # Debian 12: PCLConfig loads VTK, whose targets name MPI::MPI_C without finding MPI themselves.
+  find_package(MPI COMPONENTS C QUIET)
+  find_package(PCL 1.10 REQUIRED COMPONENTS common registration kdtree search)
+  add_library(selfloc_pcl_icp laser/pcl_icp.cpp)
+  add_library(selfloc::pcl_icp ALIAS selfloc_pcl_icp)
+  target_link_libraries(selfloc_pcl_icp PUBLIC selfloc::sensors)
+  target_include_directories(selfloc_pcl_icp SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(selfloc_pcl_icp PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(selfloc_pcl_icp PRIVATE ${PCL_LIBRARIES})
+endif()
