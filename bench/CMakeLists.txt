@@ -3,7 +3,12 @@
 find_package(benchmark REQUIRED)
 add_custom_target(benchmarks)
 
-# Segment extraction (paper section 4: scan -> partial map) on generated 361- and 180-ray scans.
+# The shared Radish logs (also set, with the same default, by tests/CMakeLists.txt).
+set(SELFLOC_DATASETS "${PROJECT_SOURCE_DIR}/../shared/datasets" CACHE PATH "Radish CARMEN logs")
+
+# Segment extraction (paper section 4: scan -> partial map) on generated 361- and 180-ray scans, and on
+# the intel log's scans when the dataset is there.
 add_executable(segment_extraction_bench segment_extraction_bench.cpp)
 target_link_libraries(segment_extraction_bench PRIVATE selfloc::sensors benchmark::benchmark)
+target_compile_definitions(segment_extraction_bench PRIVATE SELFLOC_DATASETS_DIR="${SELFLOC_DATASETS}")
 add_dependencies(benchmarks segment_extraction_bench)

@@ -1,15 +1,18 @@
 // Time of extractScanSegments per scan (paper section 4: every scan becomes a partial map before two
 // maps can be integrated, so this runs twice per pair in the pairs-1m protocol). Scans are ray-cast here
 // against a furnished room with 1 cm Gaussian range noise: 361 rays (0.5 degree, the paper's laser) and
-// 180 rays (1 degree, most Radish logs). One thread; Google Benchmark prints the machine beside it.
+// 180 rays (1 degree, most Radish logs); and the 910 real scans of the intel log (180 rays) in turn, when
+// SELFLOC_DATASETS_DIR holds it. One thread; Google Benchmark prints the machine beside it.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
 
+#include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 
 namespace {
@@ -80,6 +83,26 @@ void BM_ExtractScanSegments(benchmark::State& state) {
                                                     benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ExtractScanSegments)->Arg(361)->Arg(180)->Unit(benchmark::kNanosecond);
+
+void BM_ExtractIntelScans(benchmark::State& state) {
+  const std::string path = SELFLOC_DATASETS_DIR "/intel-corrected.log.gz";
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError(("dataset not found: " + path).c_str());
+    return;
+  }
+  const auto log = selfloc::laser::readCarmenLog(path);  // parsing is not timed
+  const selfloc::laser::SegmentExtractionOptions options;
+  std::size_t i = 0, segments = 0;
+  for (auto _ : state) {
+    auto out = selfloc::laser::extractScanSegments(log.scans[i++ % log.scans.size()].scan, options);
+    segments += out.size();
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["segments_per_scan"] =
+      static_cast<double>(segments) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_ExtractIntelScans)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 

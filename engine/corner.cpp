@@ -1,5 +1,6 @@
 #include "engine/corner.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/error.h"
@@ -25,17 +26,11 @@ std::optional<Vec2> crossing(const Segment& s, const Segment& t) {
   return s.a + k * u;
 }
 
-// Direction of the side of segment s that leaves the vertex x, if x lies near one of s's ends: the ray
-// from x towards s's far end.
-std::optional<double> sideDirection(const Segment& s, const Vec2& x, double tolerance) {
-  const double len = s.length();
-  if (len <= 0) return std::nullopt;
-  const Vec2 u = (s.b - s.a) / len;
-  const double t = (x - s.a).dot(u);
-  const double to_a = std::abs(t), to_b = std::abs(t - len);
-  if (std::min(to_a, to_b) > tolerance) return std::nullopt;
-  const Vec2 d = to_a <= to_b ? u : Vec2(-u);
-  return wrapAngle(std::atan2(d.y(), d.x()));  // atan2 may give -pi
+double distanceToSegment(const Segment& s, const Vec2& x) {
+  const Vec2 d = s.b - s.a;
+  const double dd = d.squaredNorm();
+  const double t = dd > 0 ? std::clamp((x - s.a).dot(d) / dd, 0.0, 1.0) : 0.0;
+  return (s.a + t * d - x).norm();
 }
 
 }  // namespace
@@ -46,11 +41,11 @@ std::optional<Corner> makeCorner(const std::vector<Segment>& segments, int i, in
   const Segment& t = segments[j];
   const auto x = crossing(s, t);
   if (!x) return std::nullopt;
-  const auto da = sideDirection(s, *x, options.vertex_tolerance);
-  if (!da) return std::nullopt;
-  const auto db = sideDirection(t, *x, options.vertex_tolerance);
-  if (!db) return std::nullopt;
-  const double turn = wrapAngle(*db - *da);
+  if (distanceToSegment(s, *x) > options.vertex_tolerance ||
+      distanceToSegment(t, *x) > options.vertex_tolerance)
+    return std::nullopt;
+  const double da = s.direction(), db = t.direction();
+  const double turn = wrapAngle(db - da);
   const double amplitude = std::abs(turn);
   if (amplitude < options.min_amplitude || amplitude > options.max_amplitude) return std::nullopt;
   Corner c;
@@ -58,9 +53,9 @@ std::optional<Corner> makeCorner(const std::vector<Segment>& segments, int i, in
   c.amplitude = amplitude;
   c.strength = std::min(s.length(), t.length());
   if (turn > 0) {
-    c.dir_a = *da, c.dir_b = *db, c.seg_a = i, c.seg_b = j;
+    c.dir_a = da, c.dir_b = db, c.seg_a = i, c.seg_b = j;
   } else {
-    c.dir_a = *db, c.dir_b = *da, c.seg_a = j, c.seg_b = i;
+    c.dir_a = db, c.dir_b = da, c.seg_a = j, c.seg_b = i;
   }
   return c;
 }

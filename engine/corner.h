@@ -1,7 +1,9 @@
 #pragma once
 // Corners: the landmarks of paper section 4. "A corner is an angle formed by two segments." Two
-// segments form a corner when their lines cross near one end of each (they meet at a vertex, or their
-// extensions meet within a tolerance of both ends).
+// segments form a corner when their lines cross near both of them: they meet at a vertex, or their
+// extensions meet within a tolerance of both. Real scans of cluttered rooms have few segments that
+// touch, so the tolerance is generous (the crossing of two walls' lines is the same point from any
+// viewpoint whether or not the corner itself was seen); the refinement fixes the imprecision.
 #include <optional>
 #include <vector>
 
@@ -12,19 +14,18 @@ namespace selfloc {
 
 struct Corner {
   Vec2 vertex = Vec2::Zero();  // where the two lines cross
-  // Directions (radians) of the two sides as rays leaving the vertex along each segment. Sides are
-  // ordered so that side b is side a turned counter-clockwise by `amplitude`: the order depends only on
-  // the walls, not on where they were seen from, so a corner of M2 maps onto its counterpart in M1 in
-  // exactly one way.
+  // Directions (radians) of the two directed segments (see Segment). Sides are ordered so that side b
+  // is side a turned counter-clockwise by `amplitude`: the order depends only on the walls, not on
+  // where they were seen from, so a corner of M2 maps onto its counterpart in M1 in exactly one way.
   double dir_a = 0.0, dir_b = 0.0;
-  double amplitude = 0.0;  // radians in (0, pi)
+  double amplitude = 0.0;  // radians in (0, pi): the counter-clockwise turn from side a to side b
   int seg_a = -1, seg_b = -1;  // indices of the sides' segments in their map
   double strength = 0.0;       // metres: the shorter side's length; longer sides fix the corner better
 };
 
 struct CornerOptions {
-  // The crossing may lie up to this far beyond (or inside) each segment's nearer end (metres).
-  double vertex_tolerance = 0.3;
+  // The crossing may lie up to this far from each segment (metres; 0 inside it).
+  double vertex_tolerance = 1.5;
   // Nearly parallel lines cross far away and imprecisely: only amplitudes in this range (radians).
   double min_amplitude = 0.3490658504;  // 20 degrees
   double max_amplitude = 2.7925268032;  // 160 degrees

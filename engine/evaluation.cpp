@@ -22,8 +22,9 @@ bool matchSegments(const Segment& s1, const Segment& s2, const MatchTestOptions&
   const double len2 = v2.norm();
   if (len1 <= 0 || len2 <= 0) return false;
   // Angle test on |sin| of the angle between the lines: cheaper than atan2 and monotone on [0, pi/2].
+  // Directed: a wall seen from its other side is another surface (see Segment).
   const double cross = u1.x() * v2.y() - u1.y() * v2.x();
-  if (std::abs(cross) > std::sin(options.max_angle) * len1 * len2) return false;
+  if (u1.dot(v2) <= 0 || std::abs(cross) > std::sin(options.max_angle) * len1 * len2) return false;
   const Vec2 u = u1 / len1;
   const Vec2 n(-u.y(), u.x());
   const Vec2 pa = s2.a - s1.a, pb = s2.b - s1.a;

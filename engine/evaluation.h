@@ -12,7 +12,7 @@
 namespace selfloc {
 
 struct MatchTestOptions {
-  double max_angle = 0.0872664626;  // radians (5 degrees) between the two orientations
+  double max_angle = 0.0872664626;  // radians (5 degrees) between the two directions
   double max_distance = 0.15;       // metres from the M1 line, at both ends of the overlap
   double min_overlap = 0.05;        // metres of common extent along the M1 segment
   void validate() const;

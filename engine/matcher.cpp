@@ -40,6 +40,7 @@ void MatcherOptions::validate() const {
   corners.validate();
   generators.validate();
   test.validate();
+  final_test.validate();
   refine.validate();
   if (refine_top < 1) throw InvalidArgument("refine_top must be >= 1");
   if (threads < 0) throw InvalidArgument("threads must be >= 0");
@@ -222,7 +223,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     const RefineResult r = refineTransform(index, s2, candidates[k].T_1_2, options_.refine, scratch);
     Pose2 T = r.T_1_2;
     if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = candidates[k].T_1_2;
-    const double m = measureTransform(index, s2, T, options_.test, scratch);
+    const double m = measureTransform(index, s2, T, options_.final_test, scratch);
     ++result.candidates_refined;
     if (m > best_measure) best_measure = m, result.T_1_2 = T;
   }

@@ -38,8 +38,11 @@ struct MatcherOptions {
   Method method;
   CornerOptions corners;
   GeneratorOptions generators;
-  MatchTestOptions test;     // the measure's segment tests
+  MatchTestOptions test;     // the measure's segment tests, for ranking the raw candidates
   RefineOptions refine;
+  // The refined candidates are compared with tighter tests: a refined true match fits to a few
+  // centimetres, while a wrong one that looked as good at the ranking tolerance does not.
+  MatchTestOptions final_test{0.0523598776 /* 3 deg */, 0.06, 0.05};
   std::size_t refine_top = 4;  // distinct best candidates refined (after non-maximum suppression)
   double nms_translation = 0.3;        // metres: candidates closer than this and ...
   double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
@@ -52,7 +55,7 @@ struct MatcherOptions {
 
 struct MatchResult {
   Pose2 T_1_2;              // pose of M2's frame in M1's frame (maps M2 points into M1)
-  double measure = 0.0;     // metres of M1 matched by M2 moved by T_1_2
+  double measure = 0.0;     // metres of M1 matched by M2 moved by T_1_2 (under final_test)
   double measure_fraction = 0.0;  // measure / min(total length of M1, total length of M2)
   bool found = false;       // false when no candidate matched anything (T_1_2 is then the prior or identity)
   std::size_t corners1 = 0, corners2 = 0;

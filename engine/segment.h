@@ -10,6 +10,10 @@
 
 namespace selfloc {
 
+// Segments are directed: the side they were seen from is on the left of a -> b. A laser gives this for
+// free (points in scan order run counter-clockwise around the sensor), and it is invariant under
+// rigid motion, so a wall seen from two places has the same direction in both partial maps. That
+// removes the half-turn ambiguity of matching undirected lines.
 struct Segment {
   Vec2 a = Vec2::Zero();
   Vec2 b = Vec2::Zero();
@@ -33,9 +37,12 @@ inline double orientationDifference(double o1, double o2) {
   return d > std::numbers::pi / 2 ? std::numbers::pi - d : d;
 }
 
-// A partial map: the segments one robot saw from one place (or several places, already placed), in the
-// frame of `origin`'s robot. Segments keep the order they were extracted in (scan order for a laser),
-// which the "successive segments" generator relies on.
+// Smallest angle between two directions, in [0, pi].
+inline double directionDifference(double d1, double d2) { return std::abs(wrapAngle(d1 - d2)); }
+
+// A partial map: the directed segments one robot saw from one place (or several places, already
+// placed), in the frame of `origin`'s robot. Segments keep the order they were extracted in (scan order
+// for a laser), which the "successive segments" generator relies on.
 struct PartialMap {
   std::vector<Segment> segments;
   Pose2 origin;          // pose of the map frame in the world, when known (reference or estimate)

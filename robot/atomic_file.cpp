@@ -1,5 +1,6 @@
 #include "robot/atomic_file.h"
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdarg>
 #include <cstring>
 #include <cstdio>
 #include <filesystem>
@@ -189,19 +191,35 @@ std::string pairsJson(const PairsReport& r) {
   return w.str();
 }
 
+namespace {
+
+// printf into a std::string of whatever length the result needs (a fixed buffer cut the table short
+// for long dataset or method names).
+__attribute__((format(printf, 1, 2))) std::string formatString(const char* format, ...) {
+  std::va_list args, copy;
+  va_start(args, format);
+  va_copy(copy, args);
+  const int n = std::vsnprintf(nullptr, 0, format, copy);
+  va_end(copy);
+  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
+  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, format, args);
+  va_end(args);
+  return out;
+}
+
+}  // namespace
+
 std::string pairsTable(const PairsReport& r) {
   const auto& s = r.summary;
-  char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "| dataset | prior | method | threads | pairs | correct %% | median err (cm / deg) | "
-                "median err correct (cm / deg) | mean ms | median ms |\n"
-                "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
-                "| %s | %s | %s | %d | %zu | %.1f | %.1f / %.2f | %.1f / %.2f | %.2f | %.2f |\n",
-                r.dataset.c_str(), r.prior.c_str(), r.method.c_str(), r.threads, s.pairs,
-                100.0 * s.correct_rate, 100.0 * s.median_trans_err_m, s.median_rot_err_deg,
-                100.0 * s.median_trans_err_correct_m, s.median_rot_err_correct_deg, s.mean_ms,
-                s.median_ms);
-  return buf;
+  return formatString(
+      "| dataset | prior | method | threads | pairs | correct %% | median err (cm / deg) | "
+      "median err correct (cm / deg) | mean ms | median ms |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
+      "| %s | %s | %s | %d | %zu | %.1f | %.1f / %.2f | %.1f / %.2f | %.2f | %.2f |\n",
+      r.dataset.c_str(), r.prior.c_str(), r.method.c_str(), r.threads, s.pairs,
+      100.0 * s.correct_rate, 100.0 * s.median_trans_err_m, s.median_rot_err_deg,
+      100.0 * s.median_trans_err_correct_m, s.median_rot_err_correct_deg, s.mean_ms,
+      s.median_ms);
 }
 
 }  // namespace selfloc

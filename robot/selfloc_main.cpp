@@ -2,8 +2,10 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <cstdint>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <string>
 
 #include "engine/error.h"
@@ -41,6 +43,16 @@ laser::CarmenLog readLog(const Args& a, const std::string& path) {
   return log;
 }
 
+// A whole-number option within [lo, hi]. Checked before any narrowing cast, so that e.g. --rays -1 or
+// --threads 4294967297 is an error rather than a huge or wrapped value.
+long intOption(const Args& a, const std::string& name, long lo, long hi) {
+  const long v = a.getInt(name);
+  if (v < lo || v > hi)
+    throw InvalidArgument("--" + name + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                          "], got " + std::to_string(v));
+  return v;
+}
+
 std::size_t scanIndex(const laser::CarmenLog& log, const std::string& text, const std::string& what) {
   const long k = cli::parseInt(text, what);
   if (k < 0 || static_cast<std::size_t>(k) >= log.scans.size())
@@ -54,7 +66,7 @@ MatcherOptions matcherOptions(const Args& a) {
   MatcherOptions o;
   const std::string m = a.get("method");
   o.method = m == "default" ? defaultMethod() : Method::parse(m);
-  o.threads = static_cast<int>(a.getInt("threads"));
+  o.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
   return o;
 }
 
@@ -159,11 +171,10 @@ int runPairsCommand(const Args& a) {
   o.spacing = a.getDouble("spacing");
   if (!(o.spacing > 0)) throw InvalidArgument("--spacing must be > 0");
   o.method = a.get("method");
-  o.threads = static_cast<int>(a.getInt("threads"));
+  o.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
   const long limit = a.getInt("limit");
   if (limit < 0) throw InvalidArgument("--limit must be >= 0");
   o.limit = static_cast<std::size_t>(limit);
-  ProgressBar bar("pairs", 0);
   std::unique_ptr<ProgressBar> progress;
   const PairsReport r = runPairs(log, o, [&](std::size_t done, std::size_t total) {
     if (!progress) progress = std::make_unique<ProgressBar>("pairs", total);
@@ -193,11 +204,9 @@ const CommandSpec kSimulateSpec{
 int runSimulate(const Args& a) {
   const sim::FloorPlan plan = sim::readFloorPlan(a.positional(0));
   sim::LaserSimOptions o;
-  o.passes = static_cast<int>(a.getInt("passes"));
-  o.rays = static_cast<std::size_t>(a.getInt("rays"));
-  o.seed = static_cast<std::uint32_t>(a.getInt("seed"));
-  if (o.passes < 1) throw InvalidArgument("--passes must be >= 1");
-  if (o.rays < 3) throw InvalidArgument("--rays must be >= 3");
+  o.passes = static_cast<int>(intOption(a, "passes", 1, std::numeric_limits<int>::max()));
+  o.rays = static_cast<std::size_t>(intOption(a, "rays", 3, 100000));
+  o.seed = static_cast<std::uint32_t>(intOption(a, "seed", 0, std::numeric_limits<std::uint32_t>::max()));
   for (std::string passes = a.get("closed"); !passes.empty();) {
     const auto semi = passes.find(';');
     std::string one = passes.substr(0, semi);

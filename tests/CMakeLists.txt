@@ -30,6 +30,11 @@ if(SENSORS_TESTS)
 endif()
 if(ROBOT_TESTS)
   selfloc_test_executable(robot_tests SOURCES ${ROBOT_TESTS} LIBS selfloc::robot LABELS unit)
+  # cli_test.cpp runs bin/selfloc: build it with the tests (absent in SELFLOC_UNIT_TESTS_ONLY builds,
+  # where those tests skip).
+  if(TARGET selfloc)
+    add_dependencies(robot_tests selfloc)
+  endif()
 endif()
 
 # Real-data tests run the protocols on ../shared/datasets: Release only, not in the sanitizer pass.

@@ -212,7 +212,7 @@ bool isAnchor(const SegmentExtractionOptions& opt, const Workspace& ws, const Pi
   if (p.size() < std::max<std::size_t>({opt.min_points, kMinSide, 2})) return false;
   const Point& a = ws.points[p.begin].p;
   const Point& b = ws.points[p.end - 1].p;
-  return std::hypot(b.x - a.x, b.y - a.y) >= opt.min_length;
+  return (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y) >= opt.min_length * opt.min_length;
 }
 
 // Two anchors a and b of one run, b after a with at most a few points of small pieces between: put one
@@ -348,10 +348,14 @@ Line fitPoints(const Workspace& ws, const Piece& piece) {
 }
 
 Vec2 toVec(const Point& p) { return {p.x, p.y}; }
+double distance(const Point& p, const Point& q) {
+  return std::sqrt((p.x - q.x) * (p.x - q.x) + (p.y - q.y) * (p.y - q.y));
+}
 
 // Two neighbouring segments of one run meet at a corner that lies between the last ray on the first
 // wall and the first ray on the second: put both end points on the crossing of the two lines when it is
-// that close (see SegmentExtractionOptions::corner_snap_distance).
+// that close (see SegmentExtractionOptions::corner_snap_distance). Corners are what two partial maps are
+// aligned on (paper section 4), so their end points should be the corner, not a ray spacing short of it.
 void snapCorners(const SegmentExtractionOptions& opt, const Workspace& ws, std::vector<ScanSegment>& out) {
   if (!(opt.corner_snap_distance >= 0.0)) return;
   constexpr std::uint32_t kMaxDroppedBetween = 4;  // trimEnds drops up to 2 per end
@@ -369,8 +373,15 @@ void snapCorners(const SegmentExtractionOptions& opt, const Workspace& ws, std::
     const Vec2 corner(la.c.x + t * la.d.x, la.c.y + t * la.d.y);
     Segment& sa = out[i].segment;
     Segment& sb = out[i + 1].segment;
-    const double tolerance = (sa.b - sb.a).norm() + opt.corner_snap_distance;
-    if ((corner - sa.b).norm() > tolerance || (corner - sb.a).norm() > tolerance) continue;
+    // The next ray on a wall past its end point would have landed beyond the corner, so a true corner
+    // lies within one point spacing (the distance to the neighbour on the same segment) of each facing
+    // end. At an occlusion edge inside a run the crossing of the two lines lies farther out on at least
+    // one of them: a corner nobody saw.
+    const double reach_a = distance(ws.points[ka.piece.end - 1].p, ws.points[ka.piece.end - 2].p);
+    const double reach_b = distance(ws.points[kb.piece.begin].p, ws.points[kb.piece.begin + 1].p);
+    if ((corner - sa.b).norm() > reach_a + opt.corner_snap_distance ||
+        (corner - sb.a).norm() > reach_b + opt.corner_snap_distance)
+      continue;
     if ((corner - sa.a).norm() < opt.min_length || (sb.b - corner).norm() < opt.min_length) continue;
     // Neither segment may flip: the corner must stay ahead of a's start and behind b's end.
     if ((corner - sa.a).dot(toVec(la.d)) <= 0.0 || (sb.b - corner).dot(toVec(lb.d)) <= 0.0) continue;

@@ -25,9 +25,12 @@ struct SegmentExtractionOptions {
   double split_distance_per_metre = 0.005;
   // Break a run between consecutive valid rays whose end points are farther apart than
   // max(break_distance, break_distance_factor * r * |angle_increment|) (metres), r the smaller of the
-  // two ranges: factor 5 keeps a wall seen up to ~78 degrees off its normal in one run.
+  // two ranges. Point spacing on a wall is r * angle_increment / cos(incidence), so factor 10 keeps a
+  // wall seen up to ~84 degrees off its normal in one run: on the six Radish logs (1 and 0.5 degree
+  // rays) 5 cut corridor walls at grazing angles into pieces (mean segment 1.2-2.1 m against 1.3-2.3 m,
+  // fewer corners), and jumps it no longer breaks at are still split off by the split step.
   double break_distance = 0.25;
-  double break_distance_factor = 5.0;
+  double break_distance_factor = 10.0;
   // Merge neighbouring segments when their joint least-squares line fits all points within
   // split_distance (plus the per-metre term) and their direction differs less than this (radians).
   double merge_angle = 0.0872664626;  // 5 degrees
@@ -37,12 +40,14 @@ struct SegmentExtractionOptions {
   // the line through the other points is dropped (metres; up to 2 points per end). This removes mixed
   // returns at depth discontinuities that are too close to the line to be split off. 0 disables it.
   double end_outlier_distance = 0.03;
-  // Neighbouring segments of one run (at most 4 dropped points between them) whose lines cross within
-  // gap + corner_snap_distance of both facing end points, gap being the distance between those end
-  // points, get those end points moved onto the crossing: the true corner lies between the last ray on
-  // one wall and the first on the other, so this puts segment ends on the corner rather than up to a
-  // ray spacing short of it (metres; negative disables snapping).
-  double corner_snap_distance = 0.05;
+  // Neighbouring segments of one run (at most 4 dropped points between them) get their facing end
+  // points moved onto the crossing of their lines when the crossing lies within one point spacing (the
+  // distance from the end point to its neighbour on the same segment) plus corner_snap_distance of each
+  // end point: the true corner lies between the last ray on one wall and the first on the other, so
+  // this puts segment ends on the corner rather than up to a ray spacing short of it, while an
+  // occlusion edge inside a run (its crossing lies farther out) keeps its ends (metres; negative
+  // disables snapping).
+  double corner_snap_distance = 0.08;
 
   // Throws InvalidArgument naming the first option outside its domain (negative distances, a NaN, a
   // merge angle outside [0, pi/2]).

@@ -16,24 +16,40 @@ TEST(Corner, SegmentsMeetingAtAVertex) {
   ASSERT_TRUE(c);
   EXPECT_TRUE(c->vertex.isApprox(Vec2(2, 0), 1e-12));
   EXPECT_NEAR(c->amplitude, kPi / 2, 1e-12);
-  // Sides leave the vertex towards (0,0) (direction pi) and towards (2,1) (direction pi/2); b is a
-  // turned counter-clockwise by the amplitude.
+  // Directed segments: side a runs along +x, side b along +y, a quarter turn counter-clockwise.
   EXPECT_NEAR(wrapAngle(c->dir_b - c->dir_a), c->amplitude, 1e-12);
-  EXPECT_NEAR(c->dir_a, kPi / 2, 1e-12);
-  EXPECT_NEAR(c->dir_b, kPi, 1e-12);
+  EXPECT_NEAR(c->dir_a, 0, 1e-12);
+  EXPECT_NEAR(c->dir_b, kPi / 2, 1e-12);
+  EXPECT_EQ(c->seg_a, 0);
 }
 
 TEST(Corner, ExtensionsMeetingWithinTolerance) {
   const std::vector<Segment> s = {{{0, 0}, {1.8, 0}}, {{2, 0.2}, {2, 1}}};
-  EXPECT_TRUE(makeCorner(s, 0, 1, {}));
+  const auto c = makeCorner(s, 0, 1, {});
+  ASSERT_TRUE(c);
+  EXPECT_TRUE(c->vertex.isApprox(Vec2(2, 0), 1e-12));
   CornerOptions tight;
   tight.vertex_tolerance = 0.1;
   EXPECT_FALSE(makeCorner(s, 0, 1, tight));
 }
 
-TEST(Corner, CrossingInsideASegmentIsNoCorner) {
-  const std::vector<Segment> s = {{{0, 0}, {4, 0}}, {{2, 0.1}, {2, 1}}};  // a T junction
-  EXPECT_FALSE(makeCorner(s, 0, 1, {}));
+TEST(Corner, FarCrossingIsNoCorner) {
+  const std::vector<Segment> s = {{{0, 0}, {1, 0}}, {{3, 1}, {3, 2}}};  // lines cross 2 m / 1 m away
+  CornerOptions o;
+  o.vertex_tolerance = 1.5;
+  EXPECT_FALSE(makeCorner(s, 0, 1, o));
+  o.vertex_tolerance = 2.5;
+  EXPECT_TRUE(makeCorner(s, 0, 1, o));
+}
+
+TEST(Corner, AmplitudeIsTheCounterClockwiseTurnOfDirectedSides) {
+  // The same two lines with one side reversed: the turn from a to b becomes its supplement.
+  const std::vector<Segment> s = {{{0, 0}, {2, 0}}, {{2, 0}, {3, 1}}, {{3, 1}, {2, 0}}};
+  const auto c1 = makeCorner(s, 0, 1, {});
+  const auto c2 = makeCorner(s, 0, 2, {});
+  ASSERT_TRUE(c1 && c2);
+  EXPECT_NEAR(c1->amplitude, kPi / 4, 1e-12);
+  EXPECT_NEAR(c2->amplitude, 3 * kPi / 4, 1e-12);
 }
 
 TEST(Corner, ParallelAndShallowAnglesAreRejected) {
@@ -43,7 +59,7 @@ TEST(Corner, ParallelAndShallowAnglesAreRejected) {
 }
 
 TEST(Corner, SideOrderDoesNotDependOnSegmentOrder) {
-  const std::vector<Segment> s = {{{0, 0}, {2, 0}}, {{2, 1}, {2, 0}}};
+  const std::vector<Segment> s = {{{0, 0}, {2, 0}}, {{2, 0}, {2, 1}}};
   const auto c1 = makeCorner(s, 0, 1, {});
   const std::vector<Segment> r = {s[1], s[0]};
   const auto c2 = makeCorner(r, 0, 1, {});

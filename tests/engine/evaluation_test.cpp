@@ -37,7 +37,7 @@ TEST(Evaluation, OverlapAndDistanceTests) {
   EXPECT_FALSE(matchSegments(s1, {{1, 0.3}, {3, 0.3}}, {}, m));   // too far from the line
   EXPECT_FALSE(matchSegments(s1, {{2.5, 0}, {3, 0}}, {}, m));     // no overlap
   EXPECT_FALSE(matchSegments(s1, {{0, 0}, {2, 0.4}}, {}, m));     // 11 degrees off
-  EXPECT_TRUE(matchSegments(s1, {{2, 0.01}, {0, -0.01}}, {}, m)); // direction does not matter
+  EXPECT_FALSE(matchSegments(s1, {{2, 0.01}, {0, -0.01}}, {}, m)); // seen from the other side
 }
 
 // The grid index must find exactly what brute force finds: same measure, bit for bit.

@@ -1,6 +1,7 @@
 #pragma once
 // Generated partial maps for engine tests: an irregular set of walls (no symmetry, so the true
-// transform is the only perfect match) and helpers to cut and move them.
+// transform is the only perfect match) and helpers to cut and move them. Segments are directed with
+// the room's inside on their left, as a laser inside the room would see them.
 #include <vector>
 
 #include "engine/segment.h"
@@ -13,11 +14,11 @@ inline std::vector<Segment> irregularRoom() {
                                      {4, 5}, {3, 6.5}, {0, 6.5}, {0, 0}};
   std::vector<Segment> s;
   for (std::size_t i = 0; i + 1 < outline.size(); ++i) s.push_back({outline[i], outline[i + 1]});
-  // A pillar (square) and a cabinet against a wall.
-  s.push_back({{2, 2}, {2.6, 2}});
-  s.push_back({{2.6, 2}, {2.6, 2.6}});
-  s.push_back({{2.6, 2.6}, {2, 2.6}});
-  s.push_back({{2, 2.6}, {2, 2}});
+  // A pillar (square, walked clockwise: it is seen from outside) and a cabinet against a wall.
+  s.push_back({{2.6, 2}, {2, 2}});
+  s.push_back({{2.6, 2.6}, {2.6, 2}});
+  s.push_back({{2, 2.6}, {2.6, 2.6}});
+  s.push_back({{2, 2}, {2, 2.6}});
   s.push_back({{6.5, 2}, {6.5, 3.2}});
   s.push_back({{6.5, 3.2}, {7.5, 3.2}});
   return s;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "engine/error.h"
+#include "sensors/laser/carmen_log.h"
 
 namespace selfloc::laser {
 namespace {
@@ -307,6 +309,25 @@ TEST(SegmentExtraction, DepthDiscontinuityGivesSeparateSegmentsAndNoBridge) {
   }
 }
 
+TEST(SegmentExtraction, OcclusionEdgeInsideOneRunGetsNoPhantomCorner) {
+  // A face at y = 0.6 ending at x = 3 hides the wall x = 4 beyond it; the lines cross at (4, 0.6), a
+  // corner nobody saw. A huge break distance keeps wall and face in one run, so only the split step and
+  // the corner test stand between them.
+  const std::vector<Segment> walls = {{{4.0, -4.0}, {4.0, 4.0}}, {{3.0, 0.6}, {1.0, 0.6}}};
+  SegmentExtractionOptions opt;
+  opt.break_distance = 5.0;
+  for (std::size_t rays : {361u, 180u}) {
+    SCOPED_TRACE("rays " + std::to_string(rays));
+    const Cast c = castFan(walls, {}, rays);
+    const auto got = extractScanSegments(c.scan, opt);
+    const auto want = expectedSegments(c, walls, {});
+    ASSERT_EQ(want.size(), 3u);  // wall, face, wall
+    expectMatches(got, want, 1e-6, 1e-4);
+    EXPECT_GT((got[0].segment.b - Vec2(4.0, 0.6)).norm(), 0.1);
+    EXPECT_GT((got[1].segment.a - Vec2(4.0, 0.6)).norm(), 0.9);
+  }
+}
+
 TEST(SegmentExtraction, MixedReturnAtADepthEdgeDoesNotBendTheWall) {
   // The ray just past the box edge reads a range between box and wall: half-way (an isolated point),
   // 15 cm short of the wall (split off) or 4 cm short (too close to split: dropped as an end outlier).
@@ -409,6 +430,25 @@ TEST(SegmentExtraction, LaserOffsetMovesTheSegments) {
   }
 }
 
+TEST(SegmentExtraction, EndPointsAgreeWithLaserScanPoint) {
+  // The extractor computes ray end points itself (a cos/sin recurrence); they must be LaserScan::point.
+  SegmentExtractionOptions opt;
+  opt.corner_snap_distance = -1.0;  // end points are then the first and last points projected
+  Cast c = castFan(kRoom, kRoomPoses[1], 361, 0.01, 4);
+  c.scan.laser_offset = Pose2(0.12, 0.03, -0.2);
+  const auto got = extractScanSegments(c.scan, opt);
+  ASSERT_GE(got.size(), 2u);
+  for (const auto& s : got) {
+    EXPECT_LT(lineDistance(s.segment.a, {s.segment.a, s.segment.b}), 1e-12);
+    const Vec2 u = s.segment.unitDirection();
+    const Vec2 first = c.scan.point(s.first_ray), last = c.scan.point(s.last_ray);
+    // Projection moves a point only across the line, never along it.
+    EXPECT_LT(std::abs(u.dot(first - s.segment.a)), 1e-9);
+    EXPECT_LT(std::abs(u.dot(last - s.segment.b)), 1e-9);
+    EXPECT_LT(lineDistance(first, s.segment), 0.05);
+  }
+}
+
 TEST(SegmentExtraction, PartialMapHoldsTheSegmentsAndTheStamp) {
   Cast c = castFan(kRoom, kRoomPoses[1], 361, 0.01, 2);
   c.scan.stamp = 1234.5;
@@ -480,6 +520,68 @@ TEST(SegmentExtraction, GarbageRangesNeverBreakTheInvariants) {
       }
     }
   }
+}
+
+// Real data (Radish intel, 180 rays over 180 degrees): each scan j is paired with the first later scan
+// 1 m away as in the pairs-1m protocol, its segments placed into scan i's frame by the reference poses;
+// lines that reappear must agree to about a degree and two centimetres. Measured: 49% of the segments of
+// 0.5 m or more reappear, median 0.7 deg and 1.8 cm.
+TEST(SegmentExtraction, IntelLogSegmentsReappearAcrossScansAtTheReferencePoses) {
+  const std::string path = SELFLOC_DATASETS_DIR "/intel-corrected.log.gz";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "dataset not found: " << path;
+  const CarmenLog log = readCarmenLog(path);
+  std::vector<std::vector<ScanSegment>> segs;
+  std::size_t total = 0;
+  for (const LogScan& s : log.scans) {
+    segs.push_back(extractScanSegments(s.scan));
+    total += segs.back().size();
+  }
+  EXPECT_GT(static_cast<double>(total) / static_cast<double>(log.scans.size()), 4.0);
+  std::vector<double> angle_deg, offset_m;
+  std::size_t tried = 0;
+  for (std::size_t i = 0; i < log.scans.size(); ++i) {
+    std::size_t j = i + 1;
+    while (j < log.scans.size() && j - i <= 50 &&
+           (log.scans[j].pose.translation() - log.scans[i].pose.translation()).norm() < 1.0)
+      ++j;
+    if (j >= log.scans.size() || j - i > 50) continue;
+    const Pose2 T = relativePose(log.scans[i].pose, log.scans[j].pose);
+    for (const auto& sj : segs[j]) {
+      if (sj.segment.length() < 0.5) continue;
+      ++tried;
+      const Segment m = sj.segment.transformed(T);
+      double best = 0.2, best_angle = 0.0;
+      for (const auto& si : segs[i]) {
+        const Segment& q = si.segment;
+        const double angle = orientationDifference(m.orientation(), q.orientation());
+        if (q.length() < 0.5 || angle > degToRad(10)) continue;
+        const Vec2 u = q.unitDirection();
+        const double t0 = u.dot(m.a - q.a), t1 = u.dot(m.b - q.a);
+        if (std::max(t0, t1) < 0.0 || std::min(t0, t1) > q.length()) continue;  // no overlap
+        const double d = lineDistance(m.midpoint(), q);
+        if (d < best) {
+          best = d;
+          best_angle = angle;
+        }
+      }
+      if (best < 0.2) {
+        offset_m.push_back(best);
+        angle_deg.push_back(radToDeg(best_angle));
+      }
+    }
+  }
+  ASSERT_GT(tried, 1000u);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  EXPECT_GT(static_cast<double>(angle_deg.size()) / static_cast<double>(tried), 0.40);
+  EXPECT_LT(median(angle_deg), 1.0);
+  EXPECT_LT(median(offset_m), 0.025);
+  RecordProperty("reappearing_percent", std::to_string(100.0 * static_cast<double>(angle_deg.size()) /
+                                                       static_cast<double>(tried)));
+  RecordProperty("median_angle_deg", std::to_string(median(angle_deg)));
+  RecordProperty("median_offset_cm", std::to_string(100.0 * median(offset_m)));
 }
 
 TEST(SegmentExtraction, RejectsOptionsAndScansOutsideTheirDomain) {
