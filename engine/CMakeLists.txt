@@ -1,6 +1,7 @@
 # selfloc::engine: sensor-independent geometry, candidates, scoring, matching. Eigen + oneTBB only.
 add_library(selfloc_engine
   corner.cpp
+  free_space.cpp
   candidates.cpp
   evaluation.cpp
   matcher.cpp

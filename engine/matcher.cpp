@@ -142,7 +142,19 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   const std::size_t pool_top = 8 * options_.refine_top;
 
   std::vector<Candidate> candidates;
-  if (prior) candidates.push_back({prior->T_1_2, -1, -1});
+  if (prior) {
+    const Prior& p = *prior;
+    candidates.push_back({p.T_1_2, -1, -1});
+    const int nt = p.grid_translation_step > 0 ? static_cast<int>(p.grid_translation / p.grid_translation_step + 1e-9) : 0;
+    const int nr = p.grid_rotation_step > 0 ? static_cast<int>(p.grid_rotation / p.grid_rotation_step + 1e-9) : 0;
+    for (int a = -nr; a <= nr; ++a)
+      for (int y = -nt; y <= nt; ++y)
+        for (int x = -nt; x <= nt; ++x)
+          if (x || y || a)
+            candidates.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
+                                                  a * p.grid_rotation_step),
+                                  -1, -1});
+  }
   auto addCorners = [&](const std::vector<Corner>& c1, const std::vector<Corner>& c2) {
     result.corners1 += c1.size();
     result.corners2 += c2.size();
@@ -218,14 +230,19 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   }
 
   EvaluationScratch scratch;
-  double best_measure = -1;
+  double best_score = -1e300, best_measure = 0;
   for (std::size_t k : distinct) {
     const RefineResult r = refineTransform(index, s2, candidates[k].T_1_2, options_.refine, scratch);
     Pose2 T = r.T_1_2;
     if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = candidates[k].T_1_2;
     const double m = measureTransform(index, s2, T, options_.final_test, scratch);
+    const double conflict =
+        freeSpaceConflict(m1.free_space, s2, T, options_.free_space_margin, options_.free_space_step) +
+        freeSpaceConflict(m2.free_space, s1, T.inverse(), options_.free_space_margin,
+                          options_.free_space_step);
+    const double score = m - options_.free_space_weight * conflict;
     ++result.candidates_refined;
-    if (m > best_measure) best_measure = m, result.T_1_2 = T;
+    if (score > best_score) best_score = score, best_measure = m, result.T_1_2 = T, result.conflict = conflict;
   }
   result.measure = best_measure;
   result.measure_fraction = shorter > 0 ? best_measure / shorter : 0.0;

@@ -12,6 +12,7 @@
 #include <tbb/task_arena.h>
 
 #include "engine/candidates.h"
+#include "engine/partial_map.h"
 #include "engine/error.h"
 #include "engine/evaluation.h"
 #include "engine/refinement.h"
@@ -26,12 +27,17 @@ struct Method {
   std::string name() const;
 };
 
-// A prior on T_1_2 (e.g. from odometry): only candidates within the gate are evaluated, and the prior
-// itself is a candidate.
+// A prior on T_1_2 (e.g. from odometry): only corner candidates within the gate are evaluated, and a
+// regular grid of poses around the prior is added to them, so that a prior a few decimetres off still
+// has a candidate close enough for the refinement to converge where no corner pair does.
 struct Prior {
   Pose2 T_1_2;
   double max_translation = 0.6;       // metres
   double max_rotation = 0.2617993878; // radians (15 degrees)
+  double grid_translation = 0.3;      // metres: grid half-extent on x and y ...
+  double grid_translation_step = 0.1; // ... and spacing
+  double grid_rotation = 0.1745329252;      // radians (10 degrees): half-extent on theta ...
+  double grid_rotation_step = 0.0436332313; // ... and spacing (2.5 degrees)
 };
 
 struct MatcherOptions {
@@ -43,7 +49,13 @@ struct MatcherOptions {
   // The refined candidates are compared with tighter tests: a refined true match fits to a few
   // centimetres, while a wrong one that looked as good at the ranking tolerance does not.
   MatchTestOptions final_test{0.0523598776 /* 3 deg */, 0.06, 0.05};
-  std::size_t refine_top = 4;  // distinct best candidates refined (after non-maximum suppression)
+  // ... and lose `free_space_weight` metres per metre of either map's segments that the move puts
+  // deeper than `free_space_margin` into the space the other map's sensor saw empty (when the maps
+  // carry their free space).
+  double free_space_weight = 1.0;
+  double free_space_margin = 0.3;  // metres
+  double free_space_step = 0.1;    // metres between samples along a segment
+  std::size_t refine_top = 8;  // distinct best candidates refined (after non-maximum suppression)
   double nms_translation = 0.3;        // metres: candidates closer than this and ...
   double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
   // Random generator: stop widening once the best measure reaches this fraction of the shorter map.
@@ -56,6 +68,7 @@ struct MatcherOptions {
 struct MatchResult {
   Pose2 T_1_2;              // pose of M2's frame in M1's frame (maps M2 points into M1)
   double measure = 0.0;     // metres of M1 matched by M2 moved by T_1_2 (under final_test)
+  double conflict = 0.0;    // metres of segments moved into the other map's free space
   double measure_fraction = 0.0;  // measure / min(total length of M1, total length of M2)
   bool found = false;       // false when no candidate matched anything (T_1_2 is then the prior or identity)
   std::size_t corners1 = 0, corners2 = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// Line segments and partial maps: the paper's sensor-independent map representation (section 4:
+// Line segments: the paper's sensor-independent map representation (section 4:
 // "the devised localization method is actually independent from the sensor ... provided that they are
 // sets of segments").
 #include <cmath>
@@ -39,20 +39,5 @@ inline double orientationDifference(double o1, double o2) {
 
 // Smallest angle between two directions, in [0, pi].
 inline double directionDifference(double d1, double d2) { return std::abs(wrapAngle(d1 - d2)); }
-
-// A partial map: the directed segments one robot saw from one place (or several places, already
-// placed), in the frame of `origin`'s robot. Segments keep the order they were extracted in (scan order
-// for a laser), which the "successive segments" generator relies on.
-struct PartialMap {
-  std::vector<Segment> segments;
-  Pose2 origin;          // pose of the map frame in the world, when known (reference or estimate)
-  double stamp = 0.0;    // seconds
-
-  double totalLength() const {
-    double s = 0;
-    for (const auto& seg : segments) s += seg.length();
-    return s;
-  }
-};
 
 }  // namespace selfloc

@@ -467,6 +467,15 @@ PartialMap extractPartialMap(const LaserScan& scan, const SegmentExtractionOptio
   PartialMap map;
   map.stamp = scan.stamp;
   for (const ScanSegment& s : extractScanSegments(scan, options)) map.segments.push_back(s.segment);
+  // Free space: every valid ray saw empty space up to its return. Invalid rays (max-range sentinels
+  // included) say nothing: a missed return is not evidence of emptiness out to the range limit.
+  FreeSpace& f = map.free_space;
+  f.sensor = scan.laser_offset;
+  f.angle_min = scan.angle_min;
+  f.angle_increment = scan.angle_increment;
+  f.range.resize(scan.size());
+  for (std::size_t k = 0; k < scan.size(); ++k)
+    f.range[k] = scan.valid(k) ? static_cast<float>(scan.ranges[k]) : 0.0f;
   return map;
 }
 

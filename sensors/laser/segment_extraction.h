@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "engine/partial_map.h"
 #include "engine/segment.h"
 #include "sensors/laser/scan.h"
 
@@ -34,8 +35,11 @@ struct SegmentExtractionOptions {
   // Merge neighbouring segments when their joint least-squares line fits all points within
   // split_distance (plus the per-metre term) and their direction differs less than this (radians).
   double merge_angle = 0.0872664626;  // 5 degrees
-  std::size_t min_points = 5;         // a segment needs at least this many points
-  double min_length = 0.3;            // metres
+  // Short segments are noisy, but the corners they form are most of the landmarks in cluttered rooms:
+  // on intel, 0.3 m / 5 points left 6 segments a scan and a correct P1 rate of 16%; 0.15 m / 3
+  // points leave 11 and, with the free-space check, 69% (README).
+  std::size_t min_points = 3;         // a segment needs at least this many points
+  double min_length = 0.15;           // metres
   // An end point of a segment farther than max(end_outlier_distance, 3 * rms of the other points) from
   // the line through the other points is dropped (metres; up to 2 points per end). This removes mixed
   // returns at depth discontinuities that are too close to the line to be split off. 0 disables it.
@@ -69,7 +73,8 @@ struct ScanSegment {
 std::vector<ScanSegment> extractScanSegments(const LaserScan& scan,
                                              const SegmentExtractionOptions& options = {});
 
-// The partial map of one scan: its segments in scan order, stamp from the scan, origin identity.
+// The partial map of one scan: its segments in scan order, its free space (the valid rays), stamp
+// from the scan, origin identity.
 PartialMap extractPartialMap(const LaserScan& scan, const SegmentExtractionOptions& options = {});
 
 }  // namespace selfloc::laser

@@ -4,6 +4,7 @@
 // the room's inside on their left, as a laser inside the room would see them.
 #include <vector>
 
+#include "engine/partial_map.h"
 #include "engine/segment.h"
 
 namespace selfloc::testing {

@@ -175,7 +175,13 @@ TEST(SegmentExtraction, RoomWithCentimetreNoiseWithinThreeCentimetresAndHalfDegr
       const auto want = expectedSegments(castFan(kRoom, pose, rays), kRoom, pose);
       for (unsigned seed = 1; seed <= 10; ++seed) {
         SCOPED_TRACE("rays " + std::to_string(rays) + " seed " + std::to_string(seed));
-        const auto got = extractScanSegments(castFan(kRoom, pose, rays, 0.01, seed).scan);
+        // The defaults keep segments down to 0.15 m / 3 points (clutter matters on real logs); with
+        // 1 cm noise such options also keep short fragments at corners, so this accuracy test of the
+        // walls themselves asks for walls only.
+        SegmentExtractionOptions walls;
+        walls.min_points = 5;
+        walls.min_length = 0.3;
+        const auto got = extractScanSegments(castFan(kRoom, pose, rays, 0.01, seed).scan, walls);
         expectMatches(got, want, 0.03, 0.5);
         for (std::size_t i = 0; i < std::min(got.size(), want.size()); ++i) {
           worst_m = std::max({worst_m, (got[i].segment.a - want[i].segment.a).norm(),

@@ -1,0 +1,31 @@
+#pragma once
+// The space a partial map's sensor saw to be empty: along each bearing from the sensor, everything
+// nearer than the measured range. A transformation that puts the other map's walls inside it
+// contradicts an observation, which the segment measure alone cannot see (two corridors shifted along
+// their axis match just as well). Sensor-independent: any sensor that measures free range per bearing
+// can fill it.
+#include <cstddef>
+#include <vector>
+
+#include "engine/pose2.h"
+#include "engine/segment.h"
+
+namespace selfloc {
+
+struct FreeSpace {
+  Pose2 sensor;                // sensor pose in the map frame
+  double angle_min = 0.0;      // radians, bearing of entry 0 in the sensor frame
+  double angle_increment = 0.0;
+  std::vector<float> range;    // metres seen free along each bearing; 0: unknown (no valid return)
+
+  bool empty() const { return range.empty(); }
+  // True when p (map frame) lies deeper than `margin` inside the free space along its bearing (and
+  // along both neighbouring bearings, so the edges of an opening do not count).
+  bool contains(const Vec2& p, double margin) const;
+};
+
+// Length (metres) of the segments, moved by T, that lies inside `free` (sampled every `step` metres).
+double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segments, const Pose2& T,
+                         double margin, double step);
+
+}  // namespace selfloc
