@@ -122,6 +122,8 @@ TEST(Matcher, SameResultAtOneAndTwoThreads) {
     MatcherOptions o1, o2;
     o1.threads = 1;
     o2.threads = 2;
+    // Corners only where chains meet: enough candidates for ties, few enough for a unit test.
+    o1.corners.vertex_tolerance = o2.corners.vertex_tolerance = 0.5;
     const Matcher a(o1), b(o2);
     const MatchResult ra = a.match(testing::mapOf(s1), testing::mapOf(s2));
     const MatchResult rb = b.match(testing::mapOf(s1), testing::mapOf(s2));
@@ -134,7 +136,7 @@ TEST(Matcher, SameResultAtOneAndTwoThreads) {
     // The kernel itself: the parallel top list equals the serial one, element for element.
     const SegmentIndex index(s1, 0.25);
     std::vector<Candidate> c;
-    pairCorners(allCorners(s1, {}), allCorners(s2, {}), 0.17, c);
+    pairCorners(allCorners(s1, o1.corners), allCorners(s2, o1.corners), 0.17, c);
     const auto serial = evaluateSerial(index, s2, c, {}, 32);
     const auto parallel = b.evaluate(index, s2, c, 32);
     ASSERT_EQ(serial.size(), parallel.size());

@@ -1,0 +1,75 @@
+// Protocol P1 on the real Radish logs in ../shared/datasets. The floors sit a little under what was
+// measured (README, 2026-12-12), so that a regression fails while run-to-run noise (none: the
+// pipeline is deterministic) cannot.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "robot/pairs_protocol.h"
+
+namespace selfloc {
+namespace {
+
+std::string datasetPath(const std::string& name) {
+  return std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
+}
+
+// Reads a shared log or skips the test, saying why (CI always has them).
+#define REQUIRE_LOG(var, name)                                                                   \
+  const std::string var##_path = datasetPath(name);                                              \
+  if (!std::filesystem::exists(var##_path))                                                      \
+    GTEST_SKIP() << var##_path << " is absent: the real-data tests need ../shared/datasets";     \
+  const laser::CarmenLog var = laser::readCarmenLog(var##_path)
+
+struct Floor {
+  const char* dataset;
+  PriorKind prior;
+  double min_correct_rate;       // measured: see the comment of each row
+  double max_median_trans_err_m; // of the correct pairs
+};
+
+class P1Floors : public ::testing::TestWithParam<Floor> {};
+
+TEST_P(P1Floors, CorrectRateAboveFloor) {
+  const Floor f = GetParam();
+  REQUIRE_LOG(log, f.dataset);
+  PairsOptions o;
+  o.prior = f.prior;
+  const PairsReport r = runPairs(log, o);
+  const auto& s = r.summary;
+  RecordProperty("correct_rate", std::to_string(s.correct_rate));
+  EXPECT_GT(s.pairs, 400u);
+  EXPECT_GE(s.correct_rate, f.min_correct_rate) << f.dataset << " prior " << r.prior;
+  EXPECT_LE(s.median_trans_err_correct_m, f.max_median_trans_err_m);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Radish, P1Floors,
+    ::testing::Values(Floor{"intel", PriorKind::None, 0.66, 0.05},   // measured 68.8%, 3.0 cm
+                      Floor{"aces", PriorKind::None, 0.61, 0.05},    // measured 63.6%, 3.6 cm
+                      Floor{"intel", PriorKind::Noisy, 0.76, 0.05},  // measured 78.3%, 3.3 cm
+                      Floor{"aces", PriorKind::Noisy, 0.76, 0.05}),  // measured 79.0%, 4.1 cm
+    [](const auto& info) {
+      return std::string(info.param.dataset) + "_" + priorKindName(info.param.prior);
+    });
+
+// Every parallel result equals the serial one, on real data too.
+TEST(P1Threads, TwoThreadsGiveTheSerialEstimates) {
+  REQUIRE_LOG(log, "aces");
+  PairsOptions o;
+  o.limit = 150;
+  o.threads = 1;
+  const PairsReport one = runPairs(log, o);
+  o.threads = 2;
+  const PairsReport two = runPairs(log, o);
+  ASSERT_EQ(one.outcomes.size(), two.outcomes.size());
+  for (std::size_t k = 0; k < one.outcomes.size(); ++k) {
+    EXPECT_EQ(one.outcomes[k].estimate.x, two.outcomes[k].estimate.x) << k;
+    EXPECT_EQ(one.outcomes[k].estimate.y, two.outcomes[k].estimate.y) << k;
+    EXPECT_EQ(one.outcomes[k].estimate.theta, two.outcomes[k].estimate.theta) << k;
+    EXPECT_EQ(one.outcomes[k].measure, two.outcomes[k].measure) << k;
+  }
+}
+
+}  // namespace
+}  // namespace selfloc
