@@ -55,6 +55,10 @@ struct MatcherOptions {
   double free_space_weight = 1.0;
   double free_space_margin = 0.3;  // metres
   double free_space_step = 0.1;    // metres between samples along a segment
+  // At most this many corners per map (0: all), the strongest (longest shorter side) first: the
+  // candidate count grows with the product of the two maps' corner counts, and a 360-ray scan of a
+  // cluttered room has hundreds of weak corners.
+  std::size_t max_corners = 60;
   std::size_t refine_top = 8;  // distinct best candidates refined (after non-maximum suppression)
   double nms_translation = 0.3;        // metres: candidates closer than this and ...
   double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
