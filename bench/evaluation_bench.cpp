@@ -9,11 +9,13 @@
 //
 // Preparation, as Matcher::match does it for MatcherOptions{} (method "all", no prior): for each P1 pair
 // (i, j) (j the first later scan >= 1 m from i, j - i <= 50) both partial maps (extractPartialMap), the
-// corners of both (allCorners with MatcherOptions{}.corners, merged like match() does), their pairings
-// (pairCorners with MatcherOptions{}.generators.amplitude_tolerance) and the SegmentIndex of M1
+// corners of both (allCorners with MatcherOptions{}.corners, merged and capped at the max_corners
+// the strongest like match() does), their pairings (pairCorners with
+// MatcherOptions{}.generators.amplitude_tolerance) and the SegmentIndex of M1
 // (max_distance = max(test.max_distance, refine.test.max_distance)).
 //
-// BM_Evaluate/threads:T   one iteration = Matcher::evaluate(index, m2, candidates, 32) over every pair;
+// BM_Evaluate/threads:T   one iteration = Matcher::evaluate(index, m2, candidates, top) over every pair,
+//                         top = 8 * refine_top as in match();
 //                         items_per_second = candidates per second (wall clock).
 // BM_MatchPair            one iteration = one pair (each pair exactly once): extraction of both scans +
 //                         Matcher::match at 1 thread; counters median_us / mean_us per pair.
@@ -54,7 +56,8 @@ using selfloc::PartialMap;
 using selfloc::ScoredCandidate;
 using selfloc::SegmentIndex;
 
-constexpr std::size_t kTop = 32;  // what Matcher::match asks for (8 * refine_top)
+// What Matcher::match asks evaluate for: 8 * refine_top.
+const std::size_t kTop = 8 * MatcherOptions{}.refine_top;
 
 struct Workload {
   std::string path;
@@ -94,6 +97,7 @@ std::vector<std::pair<std::size_t, std::size_t>> pairsOf(const selfloc::laser::C
   return out;
 }
 
+
 std::unique_ptr<Workload> prepare(const std::string& path) {
   auto w = std::make_unique<Workload>();
   w->path = path;
@@ -110,9 +114,10 @@ std::unique_ptr<Workload> prepare(const std::string& path) {
     const auto& s2 = w->m2.back().segments;
     std::vector<Candidate> c;
     if (!s1.empty() && !s2.empty())  // match() returns before generating anything otherwise
-      selfloc::pairCorners(selfloc::mergeCorners({selfloc::allCorners(s1, options.corners)}),
-                           selfloc::mergeCorners({selfloc::allCorners(s2, options.corners)}),
-                           options.generators.amplitude_tolerance, c);
+      selfloc::pairCorners(
+          selfloc::strongestCorners(selfloc::mergeCorners({selfloc::allCorners(s1, options.corners)}), options.max_corners),
+          selfloc::strongestCorners(selfloc::mergeCorners({selfloc::allCorners(s2, options.corners)}), options.max_corners),
+          options.generators.amplitude_tolerance, c);
     w->total_candidates += c.size();
     w->candidates.push_back(std::move(c));
   }
@@ -255,12 +260,13 @@ int main(int argc, char** argv) {
   }
   g_work = work.get();
   std::printf("log: %s (%zu scans)\n", path.c_str(), work->log.scans.size());
-  std::printf("P1 pairs: %zu, candidates per evaluation pass: %zu (%.0f per pair), top %zu\n",
+  std::printf("P1 pairs: %zu, candidates per evaluation pass: %zu (%.0f per pair), top %zu, "
+              "max_corners %zu\n",
               work->pairs.size(), work->total_candidates,
               work->pairs.empty() ? 0.0
                                   : static_cast<double>(work->total_candidates) /
                                         static_cast<double>(work->pairs.size()),
-              kTop);
+              kTop, MatcherOptions{}.max_corners);
   std::fflush(stdout);
   if (work->pairs.empty() || work->total_candidates == 0) {
     std::fprintf(stderr, "evaluation_bench: error: the log gives no pair or no candidate\n");

@@ -77,6 +77,20 @@ std::vector<Corner> successiveCorners(const std::vector<Segment>& segments,
   return out;
 }
 
+std::vector<Corner> strongestCorners(std::vector<Corner> corners, std::size_t limit) {
+  if (limit == 0 || corners.size() <= limit) return corners;
+  std::vector<std::size_t> order(corners.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return corners[a].strength > corners[b].strength;
+  });
+  order.resize(limit);
+  std::sort(order.begin(), order.end());
+  std::vector<Corner> out;
+  for (std::size_t k : order) out.push_back(corners[k]);
+  return out;
+}
+
 Pose2 cornerTransform(const Corner& c1, const Corner& c2) {
   const double ra = wrapAngle(c1.dir_a - c2.dir_a);
   const double rb = wrapAngle(c1.dir_b - c2.dir_b);

@@ -45,6 +45,10 @@ std::vector<Corner> allCorners(const std::vector<Segment>& segments, const Corne
 std::vector<Corner> successiveCorners(const std::vector<Segment>& segments,
                                       const CornerOptions& options);
 
+// The `limit` strongest corners (longest shorter side first; all when limit is 0), kept in their
+// original order.
+std::vector<Corner> strongestCorners(std::vector<Corner> corners, std::size_t limit);
+
 // The roto-translation that brings corner c2 (of M2) onto corner c1 (of M1): vertex onto vertex and
 // each side onto its counterpart. Returns T_1_2 (maps M2 coordinates into M1's frame). The rotation is
 // the mean of the two sides' rotations, which halves the effect of one side's direction error.

@@ -79,21 +79,6 @@ std::vector<ScoredCandidate> scoreRange(const SegmentIndex& index, const std::ve
   return best;
 }
 
-// The `limit` strongest corners (all when limit is 0), in their original order otherwise.
-std::vector<Corner> strongest(std::vector<Corner> corners, std::size_t limit) {
-  if (limit == 0 || corners.size() <= limit) return corners;
-  std::vector<std::size_t> order(corners.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return corners[a].strength > corners[b].strength;
-  });
-  order.resize(limit);
-  std::sort(order.begin(), order.end());
-  std::vector<Corner> out;
-  for (std::size_t k : order) out.push_back(corners[k]);
-  return out;
-}
-
 bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
   return std::hypot(a.x - b.x, a.y - b.y) < dt && std::abs(wrapAngle(a.theta - b.theta)) < dr;
 }
@@ -208,8 +193,8 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     }
   }
   if (!lists1.empty())
-    addCorners(strongest(mergeCorners(lists1), options_.max_corners),
-               strongest(mergeCorners(lists2), options_.max_corners));
+    addCorners(strongestCorners(mergeCorners(lists1), options_.max_corners),
+               strongestCorners(mergeCorners(lists2), options_.max_corners));
   std::vector<ScoredCandidate> best = evaluate(index, s2, candidates, pool_top);
   result.candidates_evaluated = candidates.size();
 

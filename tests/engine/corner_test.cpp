@@ -98,3 +98,21 @@ TEST(Corner, SuccessiveCornersAreAmongAllCorners) {
 
 }  // namespace
 }  // namespace selfloc
+
+namespace selfloc {
+namespace {
+
+TEST(Corner, StrongestKeepsTheLongestSidedInOrder) {
+  std::vector<Corner> c(5);
+  const double strength[] = {0.5, 2.0, 1.0, 3.0, 1.0};
+  for (int k = 0; k < 5; ++k) c[k].strength = strength[k], c[k].seg_a = k;
+  const auto s = strongestCorners(c, 3);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0].seg_a, 1);  // original order kept: 1 (2.0), 2 (1.0, first of the tie), 3 (3.0)
+  EXPECT_EQ(s[1].seg_a, 2);
+  EXPECT_EQ(s[2].seg_a, 3);
+  EXPECT_EQ(strongestCorners(c, 0).size(), 5u);
+}
+
+}  // namespace
+}  // namespace selfloc
