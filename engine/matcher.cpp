@@ -96,6 +96,7 @@ Matcher::Matcher(MatcherOptions options) : options_(std::move(options)) {
   options_.validate();
   arena_ = options_.threads > 0 ? std::make_unique<tbb::task_arena>(options_.threads)
                                 : std::make_unique<tbb::task_arena>();
+  scratch_ = std::make_unique<tbb::enumerable_thread_specific<EvaluationScratch>>();
 }
 Matcher::~Matcher() = default;
 Matcher::Matcher(Matcher&&) noexcept = default;
@@ -108,7 +109,7 @@ std::vector<ScoredCandidate> Matcher::evaluate(const SegmentIndex& index,
                                                const std::vector<Candidate>& candidates,
                                                std::size_t top) const {
   if (threads() == 1) return evaluateSerial(index, m2, candidates, options_.test, top);
-  tbb::enumerable_thread_specific<EvaluationScratch> scratch;
+  auto& scratch = *scratch_;
   std::vector<ScoredCandidate> result;
   arena_->execute([&] {
     result = tbb::parallel_reduce(

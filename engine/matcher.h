@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/task_arena.h>
 
 #include "engine/candidates.h"
@@ -110,6 +111,9 @@ class Matcher {
  private:
   MatcherOptions options_;
   std::unique_ptr<tbb::task_arena> arena_;
+  // Per-thread evaluation scratch, kept across calls so a match allocates nothing per candidate.
+  // Thread-safe: each thread only touches its own element.
+  std::unique_ptr<tbb::enumerable_thread_specific<EvaluationScratch>> scratch_;
 };
 
 // The serial reference of Matcher::evaluate.
