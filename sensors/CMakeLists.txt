@@ -20,4 +20,7 @@ if(SELFLOC_WITH_PCL AND NOT SELFLOC_UNIT_TESTS_ONLY)
   target_include_directories(selfloc_pcl_icp SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_compile_definitions(selfloc_pcl_icp PRIVATE ${PCL_DEFINITIONS})
   target_link_libraries(selfloc_pcl_icp PRIVATE ${PCL_LIBRARIES})
+  # GCC 12 reports -Warray-bounds inside Eigen's SSE code as inlined from PCL's registration headers
+  # (third-party code, not ours); keep the rest of the warnings on.
+  target_compile_options(selfloc_pcl_icp PRIVATE -Wno-array-bounds)
 endif()
