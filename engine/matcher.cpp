@@ -1,6 +1,7 @@
 #include "engine/matcher.h"
 
 #include <algorithm>
+#include <array>
 #include <random>
 #include <sstream>
 
@@ -148,13 +149,20 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     candidates.push_back({p.T_1_2, -1, -1});
     const int nt = p.grid_translation_step > 0 ? static_cast<int>(p.grid_translation / p.grid_translation_step + 1e-9) : 0;
     const int nr = p.grid_rotation_step > 0 ? static_cast<int>(p.grid_rotation / p.grid_rotation_step + 1e-9) : 0;
+    // Nearest to the prior first: ties in the measure go to the lower index, and where the scene
+    // leaves a direction unconstrained (a corridor) the prior is the best guess along it.
+    std::vector<std::array<int, 3>> grid;
     for (int a = -nr; a <= nr; ++a)
       for (int y = -nt; y <= nt; ++y)
         for (int x = -nt; x <= nt; ++x)
-          if (x || y || a)
-            candidates.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
-                                                  a * p.grid_rotation_step),
-                                  -1, -1});
+          if (x || y || a) grid.push_back({x, y, a});
+    std::stable_sort(grid.begin(), grid.end(), [](const auto& u, const auto& v) {
+      return u[0] * u[0] + u[1] * u[1] + u[2] * u[2] < v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    });
+    for (const auto& [x, y, a] : grid)
+      candidates.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
+                                            a * p.grid_rotation_step),
+                            -1, -1});
   }
   auto addCorners = [&](const std::vector<Corner>& c1, const std::vector<Corner>& c2) {
     result.corners1 += c1.size();
@@ -243,7 +251,11 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
         freeSpaceConflict(m1.free_space, s2, T, options_.free_space_margin, options_.free_space_step) +
         freeSpaceConflict(m2.free_space, s1, T.inverse(), options_.free_space_margin,
                           options_.free_space_step);
-    const double score = m - options_.free_space_weight * conflict;
+    double score = m - options_.free_space_weight * conflict;
+    if (prior) {
+      const PoseError d = poseError(prior->T_1_2, T);
+      score -= prior->weight * (d.trans + d.rot);
+    }
     ++result.candidates_refined;
     if (score > best_score) best_score = score, best_measure = m, result.T_1_2 = T, result.conflict = conflict;
   }

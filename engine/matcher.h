@@ -39,6 +39,9 @@ struct Prior {
   double grid_translation_step = 0.1; // ... and spacing
   double grid_rotation = 0.1745329252;      // radians (10 degrees): half-extent on theta ...
   double grid_rotation_step = 0.0436332313; // ... and spacing (2.5 degrees)
+  // The refined candidates lose this many metres of measure per metre (and per radian) they end up
+  // from the prior: nothing where the scene decides, the tie-break where it does not.
+  double weight = 0.5;
 };
 
 struct MatcherOptions {
