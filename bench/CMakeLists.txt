@@ -17,6 +17,6 @@ add_dependencies(benchmarks segment_extraction_bench)
 # candidate lists of protocol P1's pairs of a real log (SELFLOC_LOG, default the intel log), speed-up
 # against 1 thread and identical results against evaluateSerial; and Matcher::match per pair.
 add_executable(evaluation_bench evaluation_bench.cpp)
-target_link_libraries(evaluation_bench PRIVATE selfloc::sensors benchmark::benchmark)
+target_link_libraries(evaluation_bench PRIVATE selfloc::robot benchmark::benchmark)
 target_compile_definitions(evaluation_bench PRIVATE SELFLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchmarks evaluation_bench)

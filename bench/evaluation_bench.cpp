@@ -40,6 +40,7 @@
 #include <utility>
 #include <vector>
 
+#include "robot/pairs_protocol.h"
 #include "engine/candidates.h"
 #include "engine/corner.h"
 #include "engine/evaluation.h"
@@ -83,26 +84,13 @@ std::string resolveLog() {
   return fs::absolute(p).lexically_normal().string();
 }
 
-// P1 pairs (BENCHMARK.md), as robot's pairsOf: the first later j >= spacing away, j - i <= max_gap.
-std::vector<std::pair<std::size_t, std::size_t>> pairsOf(const selfloc::laser::CarmenLog& log,
-                                                         double spacing, std::size_t max_gap) {
-  std::vector<std::pair<std::size_t, std::size_t>> out;
-  const auto& s = log.scans;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    for (std::size_t j = i + 1; j < s.size() && j - i <= max_gap; ++j)
-      if (std::hypot(s[j].pose.x - s[i].pose.x, s[j].pose.y - s[i].pose.y) >= spacing) {
-        out.emplace_back(i, j);
-        break;
-      }
-  return out;
-}
 
 
 std::unique_ptr<Workload> prepare(const std::string& path) {
   auto w = std::make_unique<Workload>();
   w->path = path;
   w->log = selfloc::laser::readCarmenLog(path);
-  w->pairs = pairsOf(w->log, 1.0, 50);
+  w->pairs = selfloc::pairsOf(w->log, 1.0, 50);
   const MatcherOptions options;
   const double max_distance = std::max(options.test.max_distance, options.refine.test.max_distance);
   const std::size_t n = w->pairs.size();
