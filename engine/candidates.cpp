@@ -51,11 +51,6 @@ OrientationHistogram orientationHistogram(const std::vector<Segment>& segments, 
   return h;
 }
 
-std::vector<Corner> successiveGeneratorCorners(const std::vector<Segment>& segments,
-                                               const CornerOptions& corners) {
-  return successiveCorners(segments, corners);
-}
-
 std::vector<Corner> perpendicularGeneratorCorners(const std::vector<Segment>& segments,
                                                   const CornerOptions& corners,
                                                   const GeneratorOptions& options) {

@@ -53,9 +53,7 @@ struct OrientationHistogram {
 };
 OrientationHistogram orientationHistogram(const std::vector<Segment>& segments, int buckets);
 
-// Corners that a (non-random) generator looks at.
-std::vector<Corner> successiveGeneratorCorners(const std::vector<Segment>& segments,
-                                               const CornerOptions& corners);
+// Corners that the perpendicular generator looks at (successive and all: corner.h).
 std::vector<Corner> perpendicularGeneratorCorners(const std::vector<Segment>& segments,
                                                   const CornerOptions& corners,
                                                   const GeneratorOptions& options);

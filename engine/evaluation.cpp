@@ -14,8 +14,7 @@ void MatchTestOptions::validate() const {
   if (!(min_overlap >= 0)) throw InvalidArgument("match min_overlap must be >= 0");
 }
 
-bool matchSegments(const Segment& s1, const Segment& s2, const MatchTestOptions& options,
-                   SegmentMatch& out) {
+bool SegmentTest::operator()(const Segment& s1, const Segment& s2, SegmentMatch& out) const {
   const Vec2 u1 = s1.b - s1.a;
   const double len1 = u1.norm();
   const Vec2 v2 = s2.b - s2.a;
@@ -24,7 +23,7 @@ bool matchSegments(const Segment& s1, const Segment& s2, const MatchTestOptions&
   // Angle test on |sin| of the angle between the lines: cheaper than atan2 and monotone on [0, pi/2].
   // Directed: a wall seen from its other side is another surface (see Segment).
   const double cross = u1.x() * v2.y() - u1.y() * v2.x();
-  if (u1.dot(v2) <= 0 || std::abs(cross) > std::sin(options.max_angle) * len1 * len2) return false;
+  if (u1.dot(v2) <= 0 || std::abs(cross) > sin_max_angle * len1 * len2) return false;
   const Vec2 u = u1 / len1;
   const Vec2 n(-u.y(), u.x());
   const Vec2 pa = s2.a - s1.a, pb = s2.b - s1.a;
@@ -105,11 +104,12 @@ double measureTransform(const SegmentIndex& index, const std::vector<Segment>& m
                         const MatchTestOptions& options, EvaluationScratch& scratch) {
   const auto& m1 = index.segments();
   scratch.reset(m1.size());
+  const SegmentTest test(options);
   SegmentMatch m;
   for (const Segment& s : m2) {
     const Segment q = s.transformed(T);
     index.forEachNear(q, scratch.stamp, scratch.epoch, [&](std::uint32_t i) {
-      if (matchSegments(m1[i], q, options, m)) scratch.matched[i] += m.overlap;
+      if (test(m1[i], q, m)) scratch.matched[i] += m.overlap;
     });
   }
   double total = 0;
@@ -120,11 +120,12 @@ double measureTransform(const SegmentIndex& index, const std::vector<Segment>& m
 double measureTransformBruteForce(const std::vector<Segment>& m1, const std::vector<Segment>& m2,
                                   const Pose2& T, const MatchTestOptions& options) {
   std::vector<double> matched(m1.size(), 0.0);
+  const SegmentTest test(options);
   SegmentMatch m;
   for (const Segment& s : m2) {
     const Segment q = s.transformed(T);
     for (std::size_t i = 0; i < m1.size(); ++i)
-      if (matchSegments(m1[i], q, options, m)) matched[i] += m.overlap;
+      if (test(m1[i], q, m)) matched[i] += m.overlap;
   }
   double total = 0;
   for (std::size_t i = 0; i < m1.size(); ++i) total += std::min(matched[i], m1[i].length());

@@ -3,6 +3,8 @@
 // length of the segments of M1 that match with segments of M2". A moved M2 segment matches an M1
 // segment when their directions agree, it lies close to the M1 line where they overlap, and they
 // overlap (the correspondence tests of section 2.4 in the form of a length).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -25,9 +27,20 @@ struct SegmentMatch {
   double d_lo = 0.0, d_hi = 0.0;  // signed distance of the M2 segment to the M1 line at t_lo, t_hi
 };
 
-// Tests a moved M2 segment against an M1 segment; false when any test fails.
-bool matchSegments(const Segment& s1, const Segment& s2_moved, const MatchTestOptions& options,
-                   SegmentMatch& out);
+// The tests with their derived constant, built once per evaluation rather than once per segment pair
+// (the evaluation kernel runs them millions of times a second).
+struct SegmentTest {
+  explicit SegmentTest(const MatchTestOptions& o) : options(o), sin_max_angle(std::sin(o.max_angle)) {}
+  // Tests a moved M2 segment against an M1 segment; false when any test fails.
+  bool operator()(const Segment& s1, const Segment& s2_moved, SegmentMatch& out) const;
+  MatchTestOptions options;
+  double sin_max_angle;
+};
+
+inline bool matchSegments(const Segment& s1, const Segment& s2_moved, const MatchTestOptions& options,
+                          SegmentMatch& out) {
+  return SegmentTest(options)(s1, s2_moved, out);
+}
 
 // A spatial index over M1's segments: a uniform grid whose cells list the segments passing within
 // max_distance of them. A query returns the few M1 segments near a moved M2 segment, so that one

@@ -5,9 +5,8 @@
 
 namespace selfloc {
 
-bool FreeSpace::contains(const Vec2& p, double margin) const {
+bool FreeSpace::containsInSensorFrame(const Vec2& q, double margin) const {
   if (range.empty() || angle_increment == 0.0) return false;
-  const Vec2 q = sensor.inverse().apply(p);
   const double r = q.norm();
   const double k = (std::atan2(q.y(), q.x()) - angle_min) / angle_increment;
   const long c = std::lround(k);
@@ -19,15 +18,16 @@ bool FreeSpace::contains(const Vec2& p, double margin) const {
 double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segments, const Pose2& T,
                          double margin, double step) {
   if (free.empty()) return 0.0;
+  const Pose2 to_sensor = free.sensor.inverse() * T;
   double conflict = 0.0;
   for (const Segment& s : segments) {
-    const Segment m = s.transformed(T);
+    const Segment m = s.transformed(to_sensor);
     const double len = m.length();
     const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
     const double piece = len / n;
     for (int k = 0; k < n; ++k) {
       const Vec2 p = m.a + (m.b - m.a) * ((k + 0.5) / n);
-      if (free.contains(p, margin)) conflict += piece;
+      if (free.containsInSensorFrame(p, margin)) conflict += piece;
     }
   }
   return conflict;

@@ -21,7 +21,9 @@ struct FreeSpace {
   bool empty() const { return range.empty(); }
   // True when p (map frame) lies deeper than `margin` inside the free space along its bearing (and
   // along both neighbouring bearings, so the edges of an opening do not count).
-  bool contains(const Vec2& p, double margin) const;
+  bool contains(const Vec2& p, double margin) const { return containsInSensorFrame(sensor.inverse().apply(p), margin); }
+  // The same for a point already in the sensor frame (callers testing many points invert once).
+  bool containsInSensorFrame(const Vec2& q, double margin) const;
 };
 
 // Length (metres) of the segments, moved by T, that lies inside `free` (sampled every `step` metres).

@@ -64,7 +64,7 @@ void keepTop(std::vector<ScoredCandidate>& v, std::size_t top) {
 }
 
 std::vector<ScoredCandidate> scoreRange(const SegmentIndex& index, const std::vector<Segment>& m2,
-                                        const std::vector<Candidate>& candidates,
+                                        std::span<const Candidate> candidates,
                                         const MatchTestOptions& test, std::size_t top,
                                         std::size_t begin, std::size_t end,
                                         EvaluationScratch& scratch) {
@@ -80,6 +80,26 @@ std::vector<ScoredCandidate> scoreRange(const SegmentIndex& index, const std::ve
   return best;
 }
 
+// Poses on a regular grid around the prior (the prior itself excluded), nearest first: ties in the
+// measure go to the lower index, and where the scene leaves a direction unconstrained (a corridor)
+// the prior is the best guess along it.
+void appendPriorGrid(const Prior& p, std::vector<Candidate>& out) {
+  const int nt = p.grid_translation_step > 0 ? static_cast<int>(p.grid_translation / p.grid_translation_step + 1e-9) : 0;
+  const int nr = p.grid_rotation_step > 0 ? static_cast<int>(p.grid_rotation / p.grid_rotation_step + 1e-9) : 0;
+  std::vector<std::array<int, 3>> grid;
+  for (int a = -nr; a <= nr; ++a)
+    for (int y = -nt; y <= nt; ++y)
+      for (int x = -nt; x <= nt; ++x)
+        if (x || y || a) grid.push_back({x, y, a});
+  std::stable_sort(grid.begin(), grid.end(), [](const auto& u, const auto& v) {
+    return u[0] * u[0] + u[1] * u[1] + u[2] * u[2] < v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  });
+  for (const auto& [x, y, a] : grid)
+    out.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
+                                   a * p.grid_rotation_step),
+                   -1, -1});
+}
+
 bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
   return std::hypot(a.x - b.x, a.y - b.y) < dt && std::abs(wrapAngle(a.theta - b.theta)) < dr;
 }
@@ -87,7 +107,7 @@ bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
 }  // namespace
 
 std::vector<ScoredCandidate> evaluateSerial(const SegmentIndex& index, const std::vector<Segment>& m2,
-                                            const std::vector<Candidate>& candidates,
+                                            std::span<const Candidate> candidates,
                                             const MatchTestOptions& test, std::size_t top) {
   EvaluationScratch scratch;
   return scoreRange(index, m2, candidates, test, top, 0, candidates.size(), scratch);
@@ -107,7 +127,7 @@ int Matcher::threads() const { return arena_->max_concurrency(); }
 
 std::vector<ScoredCandidate> Matcher::evaluate(const SegmentIndex& index,
                                                const std::vector<Segment>& m2,
-                                               const std::vector<Candidate>& candidates,
+                                               std::span<const Candidate> candidates,
                                                std::size_t top) const {
   if (threads() == 1) return evaluateSerial(index, m2, candidates, options_.test, top);
   auto& scratch = *scratch_;
@@ -145,24 +165,8 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
 
   std::vector<Candidate> candidates;
   if (prior) {
-    const Prior& p = *prior;
-    candidates.push_back({p.T_1_2, -1, -1});
-    const int nt = p.grid_translation_step > 0 ? static_cast<int>(p.grid_translation / p.grid_translation_step + 1e-9) : 0;
-    const int nr = p.grid_rotation_step > 0 ? static_cast<int>(p.grid_rotation / p.grid_rotation_step + 1e-9) : 0;
-    // Nearest to the prior first: ties in the measure go to the lower index, and where the scene
-    // leaves a direction unconstrained (a corridor) the prior is the best guess along it.
-    std::vector<std::array<int, 3>> grid;
-    for (int a = -nr; a <= nr; ++a)
-      for (int y = -nt; y <= nt; ++y)
-        for (int x = -nt; x <= nt; ++x)
-          if (x || y || a) grid.push_back({x, y, a});
-    std::stable_sort(grid.begin(), grid.end(), [](const auto& u, const auto& v) {
-      return u[0] * u[0] + u[1] * u[1] + u[2] * u[2] < v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    });
-    for (const auto& [x, y, a] : grid)
-      candidates.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
-                                            a * p.grid_rotation_step),
-                            -1, -1});
+    candidates.push_back({prior->T_1_2, -1, -1});
+    appendPriorGrid(*prior, candidates);
   }
   auto addCorners = [&](const std::vector<Corner>& c1, const std::vector<Corner>& c2) {
     result.corners1 += c1.size();
@@ -185,8 +189,8 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   for (Generator g : options_.method.generators) {
     switch (g) {
       case Generator::Successive:
-        lists1.push_back(successiveGeneratorCorners(s1, options_.corners));
-        lists2.push_back(successiveGeneratorCorners(s2, options_.corners));
+        lists1.push_back(successiveCorners(s1, options_.corners));
+        lists2.push_back(successiveCorners(s2, options_.corners));
         break;
       case Generator::Perpendicular:
         lists1.push_back(perpendicularGeneratorCorners(s1, options_.corners, options_.generators));
@@ -216,7 +220,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
       const std::size_t start = candidates.size();
       addCorners(randomGeneratorCorners(s1, pool, options_.corners, options_.generators, rng),
                  randomGeneratorCorners(s2, pool, options_.corners, options_.generators, rng));
-      const std::vector<Candidate> stage(candidates.begin() + start, candidates.end());
+      const std::span<const Candidate> stage(candidates.data() + start, candidates.size() - start);
       auto scored = evaluate(index, s2, stage, pool_top);
       for (auto& s : scored) s.index += start;
       best.insert(best.end(), scored.begin(), scored.end());

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -108,7 +109,7 @@ class Matcher {
   // The evaluation kernel: scores every candidate (in the matcher's arena) and returns the best `top`
   // ordered by (measure desc, index asc). Exposed for benchmarks and the serial-equality tests.
   std::vector<ScoredCandidate> evaluate(const SegmentIndex& index, const std::vector<Segment>& m2,
-                                        const std::vector<Candidate>& candidates,
+                                        std::span<const Candidate> candidates,
                                         std::size_t top) const;
 
  private:
@@ -121,7 +122,7 @@ class Matcher {
 
 // The serial reference of Matcher::evaluate.
 std::vector<ScoredCandidate> evaluateSerial(const SegmentIndex& index, const std::vector<Segment>& m2,
-                                            const std::vector<Candidate>& candidates,
+                                            std::span<const Candidate> candidates,
                                             const MatchTestOptions& test, std::size_t top);
 
 }  // namespace selfloc

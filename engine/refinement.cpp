@@ -19,6 +19,7 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
   RefineResult result{T0, 0, 0, false};
   Pose2 T = T0;
   scratch.reset(m1.size());
+  const SegmentTest test(options.test);
   for (int it = 0; it < options.iterations; ++it) {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
@@ -27,7 +28,7 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
     for (const Segment& seg : m2) {
       const Segment q = seg.transformed(T);
       index.forEachNear(q, scratch.stamp, scratch.epoch, [&](std::uint32_t i) {
-        if (!matchSegments(m1[i], q, options.test, m)) return;
+        if (!test(m1[i], q, m)) return;
         ++pairs;
         const Segment& s1 = m1[i];
         const Vec2 u = s1.unitDirection();

@@ -1,11 +1,23 @@
 #include "robot/cli_args.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 
 #include "engine/error.h"
 
 namespace selfloc::cli {
+
+std::vector<std::string> splitList(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = std::min(text.find(sep, start), text.size());
+    if (end > start) out.push_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+}
 
 long parseInt(const std::string& text, const std::string& what) {
   long v = 0;

@@ -45,6 +45,8 @@ class Args {
 };
 
 std::string helpText(const CommandSpec& spec);
+// Splits "a,b,,c" at `sep` into its non-empty parts ("a", "b", "c").
+std::vector<std::string> splitList(const std::string& text, char sep);
 // Parses a whole number / a finite number, naming `what` in the error.
 long parseInt(const std::string& text, const std::string& what);
 double parseDouble(const std::string& text, const std::string& what);

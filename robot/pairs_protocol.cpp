@@ -51,18 +51,6 @@ std::vector<std::pair<std::size_t, std::size_t>> pairsOf(const laser::CarmenLog&
   return out;
 }
 
-namespace {
-
-std::vector<Vec2> validPoints(const laser::LaserScan& scan) {
-  std::vector<Vec2> p;
-  p.reserve(scan.size());
-  for (std::size_t k = 0; k < scan.size(); ++k)
-    if (scan.valid(k)) p.push_back(scan.point(k));
-  return p;
-}
-
-}  // namespace
-
 PairsReport runPairs(const laser::CarmenLog& log, const PairsOptions& options,
                      const std::function<void(std::size_t, std::size_t)>& progress) {
   PairsReport report;
@@ -106,7 +94,7 @@ PairsReport runPairs(const laser::CarmenLog& log, const PairsOptions& options,
     const auto t0 = Clock::now();
     if (icp) {
 #ifdef SELFLOC_HAVE_PCL_ICP
-      const auto r = laser::pclIcpAlign(validPoints(log.scans[i].scan), validPoints(log.scans[j].scan),
+      const auto r = laser::pclIcpAlign(log.scans[i].scan.validPoints(), log.scans[j].scan.validPoints(),
                                         o.initial);
       o.estimate = r.T_1_2;
       o.measure = r.fitness;

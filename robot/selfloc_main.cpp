@@ -132,9 +132,7 @@ int runSegments(const Args& a) {
                 s.segment.length(), s.rms);
   if (const auto path = a.maybe("svg")) {
     SvgPicture pic;
-    std::vector<Vec2> pts;
-    for (std::size_t k = 0; k < scan.size(); ++k)
-      if (scan.valid(k)) pts.push_back(scan.point(k));
+    const std::vector<Vec2> pts = scan.validPoints();
     std::vector<Segment> lines;
     for (const auto& s : segs) lines.push_back(s.segment);
     pic.points(pts, "#888");
@@ -207,18 +205,8 @@ int runSimulate(const Args& a) {
   o.passes = static_cast<int>(intOption(a, "passes", 1, std::numeric_limits<int>::max()));
   o.rays = static_cast<std::size_t>(intOption(a, "rays", 3, 100000));
   o.seed = static_cast<std::uint32_t>(intOption(a, "seed", 0, std::numeric_limits<std::uint32_t>::max()));
-  for (std::string passes = a.get("closed"); !passes.empty();) {
-    const auto semi = passes.find(';');
-    std::string one = passes.substr(0, semi);
-    passes = semi == std::string::npos ? "" : passes.substr(semi + 1);
-    std::vector<std::string> doors;
-    for (std::size_t p = 0; !one.empty(); ) {
-      const auto comma = one.find(',', p);
-      doors.push_back(one.substr(0, comma));
-      one = comma == std::string::npos ? "" : one.substr(comma + 1);
-    }
-    o.closed_doors_per_pass.push_back(doors);
-  }
+  for (const std::string& pass : cli::splitList(a.get("closed"), ';'))
+    o.closed_doors_per_pass.push_back(cli::splitList(pass, ','));
   const laser::CarmenLog log = sim::simulateLog(plan, o);
   laser::writeCarmenLog(a.positional(1), log);
   std::printf("wrote %s: %zu scans of %zu rays\n", a.positional(1).c_str(), log.scans.size(), o.rays);

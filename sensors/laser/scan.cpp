@@ -16,6 +16,14 @@ Vec2 LaserScan::point(std::size_t k) const {
   return laser_offset.apply(Vec2(r * std::cos(a), r * std::sin(a)));
 }
 
+std::vector<Vec2> LaserScan::validPoints() const {
+  std::vector<Vec2> out;
+  out.reserve(size());
+  for (std::size_t k = 0; k < size(); ++k)
+    if (valid(k)) out.push_back(point(k));
+  return out;
+}
+
 void setCarmenFan(LaserScan& scan, std::size_t n) {
   // Both formulas divide by n or n - 1: a fan needs two rays to have a spacing at all.
   if (n < 2) {

@@ -23,6 +23,8 @@ struct LaserScan {
   // End point of ray k in the robot frame (laser offset applied). Requires k < size(); does not check
   // valid(k) (an invalid ray gives the point its raw range says).
   Vec2 point(std::size_t k) const;
+  // End points of the valid rays, in ray order (robot frame).
+  std::vector<Vec2> validPoints() const;
 };
 
 // The 180 degree fan of a CARMEN FLASER line with n rays: n odd: a_k = -pi/2 + k*pi/(n-1);

@@ -37,7 +37,7 @@ TEST(Generators, EachProducesTheTrueTransform) {
   const GeneratorOptions go;
   {
     std::vector<Candidate> c;
-    pairCorners(successiveGeneratorCorners(m1, co), successiveGeneratorCorners(m2, co),
+    pairCorners(successiveCorners(m1, co), successiveCorners(m2, co),
                 go.amplitude_tolerance, c);
     EXPECT_TRUE(containsTransform(c, truth)) << "successive";
   }
