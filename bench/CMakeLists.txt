@@ -20,3 +20,22 @@ add_executable(evaluation_bench evaluation_bench.cpp)
 target_link_libraries(evaluation_bench PRIVATE selfloc::robot benchmark::benchmark)
 target_compile_definitions(evaluation_bench PRIVATE SELFLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchmarks evaluation_bench)
+
+# The spatial index of the transformation measure: the engine's grid (SegmentIndex) against a FLANN
+# kd-tree over points sampled along M1's segments and against brute force, per pair (index build +
+# every candidate) on evaluation_bench's workload, one thread; checks the three measures are identical.
+# FLANN is used header-only and only here (the engine does not depend on it); its headers need lz4.
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(SELFLOC_LZ4 IMPORTED_TARGET liblz4)
+endif()
+find_path(SELFLOC_FLANN_INCLUDE_DIR flann/flann.hpp)
+if(SELFLOC_FLANN_INCLUDE_DIR AND TARGET PkgConfig::SELFLOC_LZ4)
+  add_executable(segment_index_bench segment_index_bench.cpp)
+  target_include_directories(segment_index_bench SYSTEM PRIVATE ${SELFLOC_FLANN_INCLUDE_DIR})
+  target_link_libraries(segment_index_bench PRIVATE selfloc::robot benchmark::benchmark PkgConfig::SELFLOC_LZ4)
+  target_compile_definitions(segment_index_bench PRIVATE SELFLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(benchmarks segment_index_bench)
+else()
+  message(STATUS "segment_index_bench not built: FLANN headers (libflann-dev) or liblz4 not found")
+endif()

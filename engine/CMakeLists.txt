@@ -5,6 +5,7 @@ add_library(selfloc_engine
   candidates.cpp
   evaluation.cpp
   matcher.cpp
+  point_refinement.cpp
   refinement.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)

@@ -43,6 +43,7 @@ void MatcherOptions::validate() const {
   test.validate();
   final_test.validate();
   refine.validate();
+  point_refinement.validate();
   if (refine_top < 1) throw InvalidArgument("refine_top must be >= 1");
   if (threads < 0) throw InvalidArgument("threads must be >= 0");
 }
@@ -231,7 +232,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     }
   }
   result.candidates_generated = candidates.size();
-  if (best.empty()) return result;
+  if (best.empty() && !(prior && options_.point_refine)) return result;
 
   // Non-maximum suppression: many corner pairs vote for the same solution; refine distinct ones only.
   std::vector<std::size_t> distinct;
@@ -262,6 +263,36 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     }
     ++result.candidates_refined;
     if (score > best_score) best_score = score, best_measure = m, result.T_1_2 = T, result.conflict = conflict;
+  }
+  // Without a segment match, T_1_2 is still the prior (or identity): with a prior, the points alone
+  // may find the pose, so the polish runs whenever there is something to start from.
+  if (options_.point_refine && (best_measure > 0 || prior) && !m1.free_space.empty() &&
+      !m2.free_space.empty()) {
+    const PointRefineOptions& po = options_.point_refinement;
+    const double cell = std::max(po.max_distance_start, options_.point_inlier_distance);
+    const PointSet a(m1.free_space, po.normal_neighbour_distance, cell);
+    const PointSet b(m2.free_space, po.normal_neighbour_distance, cell);
+    auto inPrior = [&](const Pose2& T) {
+      return !prior || near(T, prior->T_1_2, prior->max_translation, prior->max_rotation);
+    };
+    Pose2 T = result.T_1_2;
+    if (best_measure > 0) {
+      const PointRefineResult pr = refineOnPoints(a, b, T, po);
+      if (pr.ok && inPrior(pr.T_1_2) &&
+          near(pr.T_1_2, T, options_.point_refine_max_shift, options_.point_refine_max_shift / 10))
+        T = pr.T_1_2;
+    }
+    if (prior) {
+      const PointRefineResult pp = refineOnPoints(a, b, prior->T_1_2, po);
+      if (pp.ok && inPrior(pp.T_1_2) &&
+          pointInliers(a, b, pp.T_1_2, options_.point_inlier_distance) >
+              pointInliers(a, b, T, options_.point_inlier_distance))
+        T = pp.T_1_2;
+    }
+    if (T.x != result.T_1_2.x || T.y != result.T_1_2.y || T.theta != result.T_1_2.theta) {
+      result.T_1_2 = T;
+      best_measure = measureTransform(index, s2, T, options_.final_test, scratch);
+    }
   }
   result.measure = best_measure;
   result.measure_fraction = shorter > 0 ? best_measure / shorter : 0.0;

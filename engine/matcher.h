@@ -15,6 +15,7 @@
 
 #include "engine/candidates.h"
 #include "engine/partial_map.h"
+#include "engine/point_refinement.h"
 #include "engine/error.h"
 #include "engine/evaluation.h"
 #include "engine/refinement.h"
@@ -60,6 +61,15 @@ struct MatcherOptions {
   double free_space_weight = 1.0;
   double free_space_margin = 0.3;  // metres
   double free_space_step = 0.1;    // metres between samples along a segment
+  // The winner is polished on the raw points behind the maps (their free space), when both have them;
+  // the polished pose is kept only if it stays within `point_refine_max_shift` of the segment pose
+  // (metres, and the same number in radians / 10), so points cannot drag a match to another basin.
+  bool point_refine = true;
+  PointRefineOptions point_refinement;
+  double point_refine_max_shift = 0.3;
+  // With a prior, the prior polished on the points competes with the segment winner; the one with
+  // more points of M2 within this distance (metres) of a point of M1 wins.
+  double point_inlier_distance = 0.05;
   // At most this many corners per map (0: all), the strongest (longest shorter side) first: the
   // candidate count grows with the product of the two maps' corner counts, and a 360-ray scan of a
   // cluttered room has hundreds of weak corners.

@@ -7,21 +7,35 @@
 
 namespace selfloc::laser {
 
-struct PclIcpOptions {
+// One pcl::IterativeClosestPoint::align call: correspondence gate and stopping rules.
+struct PclIcpStage {
   double max_correspondence_distance = 1.0;  // metres
   int max_iterations = 50;
+};
+
+struct PclIcpOptions {
+  // Coarse-to-fine: each stage is one align call started from the previous one's result (the first
+  // from `initial`). Empty: no alignment, the initial guess is returned.
+  std::vector<PclIcpStage> stages{PclIcpStage{}};
+  // PCL's stopping rules, shared by the stages: squared translation change per iteration (m^2), the
+  // rotation change as 1 - cos(dtheta), and the relative change of the correspondences' MSE.
   double transformation_epsilon = 1e-8;
+  double rotation_epsilon = 1e-8;
   double euclidean_fitness_epsilon = 1e-6;
+  bool reciprocal_correspondences = false;  // setUseReciprocalCorrespondences
+  double max_range = 0.0;  // metres: drop points farther than this from the robot origin (0: keep all)
 };
 
 struct PclIcpResult {
   Pose2 T_1_2;
   bool converged = false;
   double fitness = 0.0;  // PCL's fitness score (mean squared correspondence distance)
+  int iterations = 0;    // summed over the stages
 };
 
 // Aligns the points of scan 2 onto those of scan 1 (both in their robot frames) with
 // pcl::IterativeClosestPoint constrained to SE(2) (TransformationEstimation2D), from `initial`.
+// Fewer than 3 points in either scan (after max_range): returns `initial`, not converged.
 PclIcpResult pclIcpAlign(const std::vector<Vec2>& points1, const std::vector<Vec2>& points2,
                          const Pose2& initial, const PclIcpOptions& options = {});
 

@@ -45,10 +45,10 @@ TEST_P(P1Floors, CorrectRateAboveFloor) {
 
 INSTANTIATE_TEST_SUITE_P(
     Radish, P1Floors,
-    ::testing::Values(Floor{"intel", PriorKind::None, 0.66, 0.05},   // measured 68.5%, 3.0 cm
-                      Floor{"aces", PriorKind::None, 0.61, 0.05},    // measured 63.6%, 3.6 cm
-                      Floor{"intel", PriorKind::Noisy, 0.76, 0.05},  // measured 78.7%, 3.2 cm
-                      Floor{"aces", PriorKind::Noisy, 0.76, 0.05}),  // measured 80.4%, 4.2 cm
+    ::testing::Values(Floor{"intel", PriorKind::None, 0.66, 0.05},   // measured 68.7%, 2.9 cm
+                      Floor{"aces", PriorKind::None, 0.62, 0.05},    // measured 64.2%, 3.4 cm
+                      Floor{"intel", PriorKind::Noisy, 0.81, 0.05},  // measured 83.4%, 3.2 cm
+                      Floor{"aces", PriorKind::Noisy, 0.84, 0.05}),  // measured 86.3%, 3.6 cm
     [](const auto& info) {
       return std::string(info.param.dataset) + "_" + priorKindName(info.param.prior);
     });

@@ -1,0 +1,98 @@
+#include "engine/point_refinement.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "engine/error.h"
+
+namespace selfloc {
+
+void PointRefineOptions::validate() const {
+  if (iterations < 0) throw InvalidArgument("point refinement iterations must be >= 0");
+  if (!(max_distance_start > 0 && max_distance_end > 0))
+    throw InvalidArgument("point refinement gates must be > 0");
+}
+
+PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(cell) {
+  if (!(cell > 0)) throw InvalidArgument("PointSet cell must be > 0");
+  const std::size_t m = f.range.size();
+  std::vector<Vec2> raw(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const double a = f.angle_min + static_cast<double>(k) * f.angle_increment;
+    raw[k] = f.sensor.apply(Vec2(f.range[k] * std::cos(a), f.range[k] * std::sin(a)));
+  }
+  auto ok = [&](std::size_t k) { return f.range[k] > 0; };
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!ok(k)) continue;
+    Vec2 n = Vec2::Zero();
+    if (k > 0 && k + 1 < m && ok(k - 1) && ok(k + 1) && (raw[k - 1] - raw[k]).norm() < neighbour &&
+        (raw[k + 1] - raw[k]).norm() < neighbour) {
+      const Vec2 t = raw[k + 1] - raw[k - 1];
+      if (t.norm() > 1e-6) n = Vec2(-t.y(), t.x()).normalized();
+    }
+    cells_[key(cellOf(raw[k].x()), cellOf(raw[k].y()))].push_back(static_cast<std::uint32_t>(p_.size()));
+    p_.push_back(raw[k]);
+    n_.push_back(n);
+  }
+}
+
+long PointSet::nearest(const Vec2& q, double gate) const {
+  const long cx = cellOf(q.x()), cy = cellOf(q.y());
+  long best = -1;
+  double best_d2 = gate * gate;
+  // Cells are visited in a fixed order and points in index order; strict < keeps the lowest index
+  // among equidistant points, so the result does not depend on the hash map's layout.
+  for (long dy = -1; dy <= 1; ++dy)
+    for (long dx = -1; dx <= 1; ++dx) {
+      const auto it = cells_.find(key(cx + dx, cy + dy));
+      if (it == cells_.end()) continue;
+      for (std::uint32_t k : it->second) {
+        const double d2 = (p_[k] - q).squaredNorm();
+        if (d2 < best_d2 || (d2 == best_d2 && best >= 0 && static_cast<long>(k) < best))
+          best_d2 = d2, best = static_cast<long>(k);
+      }
+    }
+  return best;
+}
+
+PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pose2& T0,
+                                 const PointRefineOptions& options) {
+  PointRefineResult result{T0, 0, false};
+  if (a.size() < 10 || b.size() < 10 || options.iterations == 0) return result;
+  Pose2 T = T0;
+  for (int it = 0; it < options.iterations; ++it) {
+    const double f = options.iterations > 1 ? static_cast<double>(it) / (options.iterations - 1) : 1.0;
+    const double gate = options.max_distance_start + f * (options.max_distance_end - options.max_distance_start);
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    std::size_t used = 0;
+    for (const Vec2& q2 : b.points()) {
+      const Vec2 q = T.apply(q2);
+      const long k = a.nearest(q, gate);
+      if (k < 0 || a.normal(k).isZero()) continue;
+      const Vec2& n = a.normal(k);
+      const double r = n.dot(q - a.points()[k]);
+      // Left perturbation, as in refineTransform: q -> R(dth) q + dt, dq/dth = perp(q).
+      const Eigen::Vector3d J(n.x(), n.y(), n.dot(Vec2(-q.y(), q.x())));
+      H += J * J.transpose();
+      g += J * r;
+      ++used;
+    }
+    result.correspondences = used;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(H);
+    if (used < 10 || eig.eigenvalues()(0) < 1e-3 * std::max(1.0, eig.eigenvalues()(2))) return result;
+    const Eigen::Vector3d delta = -H.ldlt().solve(g);
+    T = Pose2(delta(0), delta(1), delta(2)) * T;
+  }
+  result.T_1_2 = T;
+  result.ok = true;
+  return result;
+}
+
+std::size_t pointInliers(const PointSet& a, const PointSet& b, const Pose2& T, double distance) {
+  std::size_t n = 0;
+  for (const Vec2& q : b.points()) n += a.nearest(T.apply(q), distance) >= 0;
+  return n;
+}
+
+}  // namespace selfloc

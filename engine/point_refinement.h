@@ -1,0 +1,58 @@
+#pragma once
+// Point-to-line refinement on the raw returns behind two partial maps (their FreeSpace ranges are the
+// scan points). Segments drop clutter shorter than the extraction's minimum; in a corridor that clutter
+// (door frames, pipes, furniture legs) is what fixes the position along the walls, so the final pose is
+// polished on every point, after the segment machinery has found the right basin.
+#include <unordered_map>
+#include <vector>
+
+#include "engine/free_space.h"
+
+namespace selfloc {
+
+struct PointRefineOptions {
+  int iterations = 20;
+  // Correspondence gate (metres), shrinking linearly from the first to the last value over the
+  // iterations: wide enough to pull in a pose a few decimetres off, tight at the end.
+  double max_distance_start = 0.4;
+  double max_distance_end = 0.1;
+  // A point's normal comes from its neighbours in scan order when they lie within this (metres).
+  double normal_neighbour_distance = 0.25;
+  void validate() const;
+};
+
+// The points of a FreeSpace (map frame) with their normals and a hash grid for nearest-point look-ups.
+// Built once per map and reused by every refinement and inlier count on it.
+class PointSet {
+ public:
+  PointSet(const FreeSpace& free, double normal_neighbour_distance, double cell);
+  std::size_t size() const { return p_.size(); }
+  const std::vector<Vec2>& points() const { return p_; }
+  const Vec2& normal(std::size_t k) const { return n_[k]; }  // zero when undefined
+  // Index of the nearest point within `gate` (gate <= the cell size), or -1.
+  long nearest(const Vec2& q, double gate) const;
+
+ private:
+  long cellOf(double v) const { return static_cast<long>(std::floor(v / cell_)); }
+  static long long key(long x, long y) { return (static_cast<long long>(x) << 32) ^ (y & 0xffffffffLL); }
+  std::vector<Vec2> p_, n_;
+  double cell_;
+  std::unordered_map<long long, std::vector<std::uint32_t>> cells_;
+};
+
+struct PointRefineResult {
+  Pose2 T_1_2;
+  std::size_t correspondences = 0;  // in the last iteration
+  bool ok = false;                  // false when degenerate or too few points (T0 returned)
+};
+
+// Refines T_1_2 so that the points of `b`, moved by it, lie on the local lines through the points of
+// `a` (Gauss-Newton on the point-to-line distances, each correspondence the nearest point of a).
+// `a` must have been built with a cell of at least options.max_distance_start.
+PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pose2& T0,
+                                 const PointRefineOptions& options = {});
+
+// How many points of `b`, moved by T_1_2, have a point of `a` within `distance` (<= a's cell).
+std::size_t pointInliers(const PointSet& a, const PointSet& b, const Pose2& T_1_2, double distance);
+
+}  // namespace selfloc

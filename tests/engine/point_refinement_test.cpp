@@ -1,0 +1,73 @@
+#include "engine/point_refinement.h"
+
+#include <gtest/gtest.h>
+
+#include "test_maps.h"
+
+namespace selfloc {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// The free space a 361-ray, 180-degree laser at `pose` (world frame) sees among `walls`, in the
+// frame of that pose.
+FreeSpace castFreeSpace(const std::vector<Segment>& walls, const Pose2& pose) {
+  FreeSpace f;
+  f.angle_min = -kPi / 2;
+  f.angle_increment = kPi / 360;
+  f.range.assign(361, 0.0f);
+  for (int k = 0; k <= 360; ++k) {
+    const double a = pose.theta + f.angle_min + k * f.angle_increment;
+    const Vec2 o = pose.translation(), d(std::cos(a), std::sin(a));
+    double best = 1e9;
+    for (const Segment& s : walls) {
+      const Vec2 e = s.b - s.a;
+      const double den = d.x() * e.y() - d.y() * e.x();
+      if (std::abs(den) < 1e-12) continue;
+      const Vec2 w = s.a - o;
+      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
+      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
+      if (t > 1e-9 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    if (best < 30) f.range[k] = static_cast<float>(best);
+  }
+  return f;
+}
+
+TEST(PointRefinement, RecoversTheTruthFromAPerturbedStart) {
+  const auto room = testing::irregularRoom();
+  const Pose2 g1(1.0, 1.0, 0.3), g2(3.0, 3.5, -0.4);
+  const PointSet a(castFreeSpace(room, g1), 0.25, 0.4), b(castFreeSpace(room, g2), 0.25, 0.4);
+  const Pose2 truth = relativePose(g1, g2);
+  const PointRefineResult r = refineOnPoints(a, b, Pose2(0.15, -0.1, 0.05) * truth);
+  ASSERT_TRUE(r.ok);
+  const PoseError e = poseError(truth, r.T_1_2);
+  // Points sample the walls at different places in the two scans: the lines through neighbours are
+  // exact for straight walls, so only corners leave a small residual.
+  EXPECT_LT(e.trans, 0.005);
+  EXPECT_LT(e.rot, degToRad(0.1));
+  // As many points agree as at the truth (scan 2 sees parts of the room scan 1 does not).
+  EXPECT_GE(pointInliers(a, b, r.T_1_2, 0.05) + 2, pointInliers(a, b, truth, 0.05));
+  EXPECT_GT(pointInliers(a, b, truth, 0.05), b.size() / 2);
+  EXPECT_LT(pointInliers(a, b, Pose2(0.3, 0, 0) * truth, 0.05), pointInliers(a, b, r.T_1_2, 0.05));
+}
+
+TEST(PointRefinement, CorridorIsDegenerateAndKeepsTheStart) {
+  const std::vector<Segment> corridor = {{{-20, 0}, {20, 0}}, {{20, 2}, {-20, 2}}};
+  const PointSet a(castFreeSpace(corridor, Pose2(0, 1, 0)), 0.25, 0.4);
+  const PointSet b(castFreeSpace(corridor, Pose2(1, 1, 0)), 0.25, 0.4);
+  const Pose2 start(0.7, 0.05, 0.0);
+  const PointRefineResult r = refineOnPoints(a, b, start);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.T_1_2.x, start.x);
+}
+
+TEST(PointRefinement, TooFewPointsKeepTheStart) {
+  const PointSet empty(FreeSpace{}, 0.25, 0.4);
+  const PointRefineResult r = refineOnPoints(empty, empty, Pose2(1, 2, 3));
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.T_1_2.y, 2);
+}
+
+}  // namespace
+}  // namespace selfloc
