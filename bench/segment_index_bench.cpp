@@ -13,23 +13,26 @@
 // Three ways to compute the same measure of every candidate, all on this one thread:
 //   grid   SegmentIndex(m1, max_distance) + measureTransform per candidate, max_distance =
 //          max(test.max_distance, refine.test.max_distance) as in Matcher::match;
-//   flann  a FLANN kd-tree (KDTreeSingleIndex, L2_Simple<float>) over points sampled along M1's
-//          segments (every kSpacing metres at most, endpoints included, each tagged with its segment).
-//          A moved M2 segment is sampled the same way and each sample radius-searched; the hits' segments
-//          (deduplicated with a stamp array) get exactly measureTransform's tests and accumulation.
-//          Radius = max_distance + kSpacing (+1 mm for float rounding): a point of the M2 segment within
-//          max_distance of an M1 segment has an M2 sample within kSpacing/2 of it, and the distance to a
-//          segment is 1-Lipschitz, so that sample is within max_distance + kSpacing/2 of the M1 segment,
-//          whose nearest M1 sample is at most kSpacing/2 further. The candidate set is thus a superset
-//          of the segments that can pass the tests, and the measure must equal the grid's exactly.
-//          (The narrower radius max_distance + kSpacing/2 gives no such guarantee; the summary counts
-//          how many measures it gets wrong, untimed.)
+//   flann  a FLANN kd-tree (KDTreeSingleIndex, exact, L2_Simple<float>) over points sampled along M1's
+//          segments (spacing h at most, endpoints included, each tagged with its segment). A moved M2
+//          segment is sampled the same way and each sample radius-searched (findNeighbors with a result
+//          set that dedupes the hits' segments with a stamp array); the segments found get exactly
+//          measureTransform's tests and accumulation (per M1 segment, in M2 order, clamped, summed).
+//          Radius = max_distance + h (+1 mm for float rounding): a point of the M2 segment within
+//          max_distance of an M1 segment has an M2 sample within h/2 of it, the distance to a segment is
+//          1-Lipschitz, so that sample is within max_distance + h/2 of the M1 segment, whose nearest M1
+//          sample is at most h/2 further. The segments found are thus a superset of those that can pass
+//          the tests, and the measure must equal the grid's exactly. (The narrower radius
+//          max_distance + h/2 has no such guarantee; the summary counts the measures it gets wrong.)
+//          Two settings are timed: "flann" (h = 0.25 m, FLANN's default leaf_max_size 10, the issue's
+//          suggestion) and "flann_tuned" (the fastest of a sweep, see kTunedSpacing);
 //   brute  measureTransformBruteForce: every M1 segment against every moved M2 segment.
 // Building the index is part of the cost of a pair: one benchmark iteration = every pair once, each
 // pair = build its index (grid, flann) + evaluate all its candidates. BM_Build/* times the builds alone.
-// After the benchmarks the summary (stdout) gives ns per candidate evaluation and per pair for each way,
-// the time ratios, the M1 segments tested per moved M2 segment, and whether all three give the same
-// measure on every candidate (compared exactly, ==); the exit status is 1 when any differs.
+// Repetitions are randomly interleaved (the machine's cores are shared) and the summary takes their
+// median. After the benchmarks the summary (stdout) gives ns per candidate evaluation and per pair for
+// each way, the time ratios grid/other, the M1 segments tested per moved M2 segment, and how many
+// candidates' measures differ from the grid's (compared exactly, ==); exit status 1 when any differs.
 #include <benchmark/benchmark.h>
 
 #include <flann/flann.hpp>  // Index, KDTreeSingleIndex, L2_Simple, Matrix, SearchParams
@@ -71,8 +74,12 @@ using selfloc::Segment;
 using selfloc::SegmentIndex;
 using selfloc::Vec2;
 
-constexpr double kSpacing = 0.25;   // metres between samples along a segment (at most)
-constexpr int kLeafMaxSize = 10;    // FLANN's default for KDTreeSingleIndex
+// flann_tuned: the fastest of a sweep (2026-12-12, same machine, interleaved) of spacing
+// {0.25, 0.5, 0.75, 1} m x leaf_max_size {1, 2, 4, 10, 20}, then spacing {1.5, 2, 3} m at leaf 10/20, on
+// this workload: fewer, sparser samples win until the wider radius brings too many segments (the grid was
+// 2.1x faster than the best of them, 3.1x than 0.25 m / leaf 10, 4.5x than the worst).
+constexpr double kTunedSpacing = 1.0;
+constexpr int kTunedLeaf = 10;
 constexpr double kFloatSlack = 1e-3;  // metres added to the radius for float coordinates
 
 // ---- the FLANN index ----
@@ -80,8 +87,8 @@ constexpr double kFloatSlack = 1e-3;  // metres added to the radius for float co
 using FlannDistance = flann::L2_Simple<float>;  // squared Euclidean, no unrolling (2-D points)
 using FlannTree = flann::KDTreeSingleIndex<FlannDistance>;
 
-// Caller-owned buffers kept across builds (the grid keeps nothing across builds, so only the sample
-// arrays are reused here; the tree itself is built anew per pair).
+// Caller-owned sample arrays, reused from one build to the next (a small advantage to FLANN: the grid
+// allocates its arrays anew per build); the tree itself is built anew per pair.
 struct FlannBuffers {
   std::vector<float> xy;             // samples, row-major (x, y)
   std::vector<std::uint32_t> owner;  // sample -> M1 segment
@@ -114,12 +121,11 @@ class StampResultSet final : public flann::ResultSet<float> {
 
 class FlannSegmentIndex {
  public:
-  FlannSegmentIndex(const std::vector<Segment>& m1, double max_distance, double spacing, double radius,
+  FlannSegmentIndex(const std::vector<Segment>& m1, double spacing, int leaf_max_size, double radius,
                     FlannBuffers& buffers)
       : m1_(&m1), spacing_(spacing), radius2_(static_cast<float>(radius * radius)), buffers_(&buffers) {
     buffers.xy.clear();
     buffers.owner.clear();
-    (void)max_distance;  // the radius carries it
     for (std::uint32_t i = 0; i < m1.size(); ++i) {
       const Segment& s = m1[i];
       const Vec2 d = s.b - s.a;
@@ -132,7 +138,7 @@ class FlannSegmentIndex {
       }
     }
     const flann::Matrix<float> data(buffers.xy.data(), buffers.owner.size(), 2);
-    tree_ = std::make_unique<FlannTree>(data, flann::KDTreeSingleIndexParams(kLeafMaxSize, true));
+    tree_ = std::make_unique<FlannTree>(data, flann::KDTreeSingleIndexParams(leaf_max_size, true));
     tree_->buildIndex();
   }
 
@@ -204,8 +210,6 @@ Workload* g_work = nullptr;
 const MatchTestOptions kTest = MatcherOptions{}.test;
 const double kMaxDistance = std::max(MatcherOptions{}.test.max_distance,
                                      MatcherOptions{}.refine.test.max_distance);
-const double kRadius = kMaxDistance + kSpacing + kFloatSlack;
-const double kNarrowRadius = kMaxDistance + 0.5 * kSpacing;
 
 std::string resolveLog() {
   namespace fs = std::filesystem;
@@ -249,8 +253,18 @@ std::unique_ptr<Workload> prepare(const std::string& path) {
 
 // ---- one pass over every pair: the timed unit ----
 
-enum class Way { Grid, Flann, Brute };
-const char* wayName(Way w) { return w == Way::Grid ? "grid" : w == Way::Flann ? "flann" : "brute"; }
+enum class Kind { Grid, Flann, Brute };
+struct Way {
+  std::string name;
+  Kind kind = Kind::Grid;
+  double spacing = 0;  // FLANN: metres between samples (at most)
+  int leaf = 0;        // FLANN: leaf_max_size
+  double radius = 0;   // FLANN: search radius, metres
+};
+Way flannWay(const std::string& name, double spacing, int leaf, bool guaranteed = true) {
+  return {name, Kind::Flann, spacing, leaf,
+          guaranteed ? kMaxDistance + spacing + kFloatSlack : kMaxDistance + 0.5 * spacing};
+}
 
 struct Pass {
   EvaluationScratch scratch;
@@ -262,28 +276,29 @@ struct Pass {
   }
 };
 
-void runPair(const Workload& w, std::size_t k, Way way, double radius, Pass& pass, bool count) {
+// One pair: build the index of M1 (grid, FLANN) and measure every candidate. With count, the
+// instrumented copy of measureTransform also counts the pair tests (untimed passes only).
+void runPair(const Workload& w, std::size_t k, const Way& way, Pass& pass, bool count) {
   const auto& s1 = w.m1[k].segments;
   const auto& s2 = w.m2[k].segments;
   const auto& cand = w.candidates[k];
   double* out = pass.measures[k].data();
-  std::size_t* tested = count ? &pass.tested : nullptr;
-  switch (way) {
-    case Way::Grid: {
-      const SegmentIndex index(s1, kMaxDistance);
+  switch (way.kind) {
+    case Kind::Grid: {
+      const SegmentIndex index(s1, kMaxDistance, 1.0, /*grid_above=*/0);  // the grid itself
       for (std::size_t c = 0; c < cand.size(); ++c)
-        out[c] = count ? measureWith<true>(index, s2, cand[c].T_1_2, kTest, pass.scratch, tested)
+        out[c] = count ? measureWith<true>(index, s2, cand[c].T_1_2, kTest, pass.scratch, &pass.tested)
                        : selfloc::measureTransform(index, s2, cand[c].T_1_2, kTest, pass.scratch);
       break;
     }
-    case Way::Flann: {
-      const FlannSegmentIndex index(s1, kMaxDistance, kSpacing, radius, pass.buffers);
+    case Kind::Flann: {
+      const FlannSegmentIndex index(s1, way.spacing, way.leaf, way.radius, pass.buffers);
       for (std::size_t c = 0; c < cand.size(); ++c)
-        out[c] = count ? measureWith<true>(index, s2, cand[c].T_1_2, kTest, pass.scratch, tested)
+        out[c] = count ? measureWith<true>(index, s2, cand[c].T_1_2, kTest, pass.scratch, &pass.tested)
                        : measureWith<false>(index, s2, cand[c].T_1_2, kTest, pass.scratch, nullptr);
       break;
     }
-    case Way::Brute:
+    case Kind::Brute:
       for (std::size_t c = 0; c < cand.size(); ++c)
         out[c] = selfloc::measureTransformBruteForce(s1, s2, cand[c].T_1_2, kTest);
       if (count) pass.tested += cand.size() * s1.size() * s2.size();
@@ -291,21 +306,20 @@ void runPair(const Workload& w, std::size_t k, Way way, double radius, Pass& pas
   }
 }
 
-void runAll(const Workload& w, Way way, double radius, Pass& pass, bool count) {
-  for (std::size_t k = 0; k < w.pairs.size(); ++k) runPair(w, k, way, radius, pass, count);
+void runAll(const Workload& w, const Way& way, Pass& pass, bool count) {
+  for (std::size_t k = 0; k < w.pairs.size(); ++k) runPair(w, k, way, pass, count);
 }
 
 void BM_PerPair(benchmark::State& state, Way way) {
   const Workload& w = *g_work;
   Pass pass(w);
   for (auto _ : state) {
-    runAll(w, way, kRadius, pass, false);
+    runAll(w, way, pass, false);
     benchmark::DoNotOptimize(pass.measures.data());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(w.total_candidates) * state.iterations());
   state.counters["pairs"] = static_cast<double>(w.pairs.size());
-  state.counters["candidates"] = static_cast<double>(w.total_candidates);
 }
 
 void BM_Build(benchmark::State& state, Way way) {
@@ -313,11 +327,11 @@ void BM_Build(benchmark::State& state, Way way) {
   FlannBuffers buffers;
   for (auto _ : state) {
     for (std::size_t k = 0; k < w.pairs.size(); ++k) {
-      if (way == Way::Grid) {
-        const SegmentIndex index(w.m1[k].segments, kMaxDistance);
+      if (way.kind == Kind::Grid) {
+        const SegmentIndex index(w.m1[k].segments, kMaxDistance, 1.0, /*grid_above=*/0);
         benchmark::DoNotOptimize(&index);
       } else {
-        const FlannSegmentIndex index(w.m1[k].segments, kMaxDistance, kSpacing, kRadius, buffers);
+        const FlannSegmentIndex index(w.m1[k].segments, way.spacing, way.leaf, way.radius, buffers);
         benchmark::DoNotOptimize(&index);
       }
     }
@@ -384,11 +398,21 @@ std::size_t mismatches(const Pass& a, const Pass& b, double* worst) {
 int main(int argc, char** argv) {
   const std::string cpu = cpuModel();
   const std::string date = nowUtc();
+  // grid first: the ratios below are grid time / other time.
+  const std::vector<Way> ways = {
+      {"grid", Kind::Grid},
+      flannWay("flann", 0.25, 10),  // the suggestion: 0.25 m samples, FLANN's default leaf size
+      flannWay("flann_tuned", kTunedSpacing, kTunedLeaf),
+      {"brute", Kind::Brute},
+  };
   std::printf("segment_index_bench: spatial index of the transformation measure (grid vs FLANN vs brute)\n");
   std::printf("machine: %s; date: %s; one thread\n", cpu.c_str(), date.c_str());
-  std::printf("FLANN %s KDTreeSingleIndex<L2_Simple<float>>, leaf_max_size %d; sample spacing %.2f m; "
-              "max_distance %.3f m; radius %.3f m\n",
-              FLANN_VERSION_, kLeafMaxSize, kSpacing, kMaxDistance, kRadius);
+  std::printf("grid: SegmentIndex, cell 1 m, max_distance %.3f m\n", kMaxDistance);
+  for (const Way& way : ways)
+    if (way.kind == Kind::Flann)
+      std::printf("%s: FLANN %s KDTreeSingleIndex<L2_Simple<float>>, leaf_max_size %d, sample spacing "
+                  "%.2f m, radius %.3f m\n",
+                  way.name.c_str(), FLANN_VERSION_, way.leaf, way.spacing, way.radius);
 
   const std::string path = resolveLog();
   if (!std::filesystem::exists(path)) {
@@ -405,11 +429,13 @@ int main(int argc, char** argv) {
   g_work = work.get();
   const Workload& w = *work;
   const double np = static_cast<double>(w.pairs.size());
+  const double nc = static_cast<double>(w.total_candidates);
   std::printf("log: %s (%zu scans)\n", path.c_str(), w.log.scans.size());
   std::printf("P1 pairs: %zu (%zu with both maps non-empty, used); candidates: %zu (%.0f per pair); "
               "segments per map: M1 %.1f, M2 %.1f\n",
-              w.pairs_all, w.pairs.size(), w.total_candidates, w.pairs.empty() ? 0.0 : w.total_candidates / np,
-              w.pairs.empty() ? 0.0 : w.m1_segments / np, w.pairs.empty() ? 0.0 : w.m2_segments / np);
+              w.pairs_all, w.pairs.size(), w.total_candidates, w.pairs.empty() ? 0.0 : nc / np,
+              w.pairs.empty() ? 0.0 : static_cast<double>(w.m1_segments) / np,
+              w.pairs.empty() ? 0.0 : static_cast<double>(w.m2_segments) / np);
   std::fflush(stdout);
   if (w.pairs.empty() || w.total_candidates == 0) {
     std::fprintf(stderr, "segment_index_bench: error: the log gives no pair or no candidate\n");
@@ -419,85 +445,91 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("cpu_model", cpu);
   benchmark::AddCustomContext("date", date);
   benchmark::AddCustomContext("log", path);
-  for (Way way : {Way::Grid, Way::Flann})
-    benchmark::RegisterBenchmark((std::string("BM_Build/") + wayName(way)).c_str(), BM_Build, way)
-        ->MinTime(0.5)
-        ->UseRealTime()
-        ->Unit(benchmark::kMillisecond);
-  for (Way way : {Way::Grid, Way::Flann, Way::Brute})
-    benchmark::RegisterBenchmark((std::string("BM_PerPair/") + wayName(way)).c_str(), BM_PerPair, way)
-        ->MinTime(way == Way::Brute ? 2.0 : 1.0)
-        ->Repetitions(3)
-        ->ReportAggregatesOnly(false)
+  for (const Way& way : ways)
+    if (way.kind != Kind::Brute)
+      benchmark::RegisterBenchmark(("BM_Build/" + way.name).c_str(), BM_Build, way)
+          ->MinTime(0.5)
+          ->Repetitions(3)
+          ->UseRealTime()
+          ->Unit(benchmark::kMicrosecond);
+  for (const Way& way : ways)
+    benchmark::RegisterBenchmark(("BM_PerPair/" + way.name).c_str(), BM_PerPair, way)
+        ->MinTime(way.kind == Kind::Brute ? 1.0 : 0.5)
+        ->Repetitions(5)
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
 
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  // Repetitions randomly interleaved by default (the 2 cores are shared: a burst of other work then
+  // spreads over every way instead of landing on one); a later --benchmark_enable_random_interleaving
+  // on the command line overrides it.
+  std::vector<char*> args(argv, argv + argc);
+  std::string interleave = "--benchmark_enable_random_interleaving=true";
+  args.insert(args.begin() + 1, interleave.data());
+  int nargs = static_cast<int>(args.size());
+  benchmark::Initialize(&nargs, args.data());
+  if (benchmark::ReportUnrecognizedArguments(nargs, args.data())) return 1;
   CapturingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 
-  // ---- the same measure three ways (untimed) ----
-  Pass grid(w), flann(w), brute(w), narrow(w);
-  runAll(w, Way::Grid, kRadius, grid, true);
-  runAll(w, Way::Flann, kRadius, flann, true);
-  runAll(w, Way::Brute, kRadius, brute, true);
-  runAll(w, Way::Flann, kNarrowRadius, narrow, true);
-  // And the engine's own measureTransform (runAll with count = false) against the instrumented copy.
-  Pass engine(w);
-  runAll(w, Way::Grid, kRadius, engine, false);
-  double worst_narrow = 0;
-  const std::size_t d_engine = mismatches(engine, grid, nullptr);
-  const std::size_t d_brute = mismatches(grid, brute, nullptr);
-  const std::size_t d_flann = mismatches(grid, flann, nullptr);
-  const std::size_t d_narrow = mismatches(grid, narrow, &worst_narrow);
-  const double nc = static_cast<double>(w.total_candidates);
+  // ---- the same measure every way (untimed) ----
   double moved = 0;  // moved M2 segments queried in one pass
   for (std::size_t k = 0; k < w.pairs.size(); ++k)
     moved += static_cast<double>(w.candidates[k].size() * w.m2[k].segments.size());
+  Pass engine(w);
+  runAll(w, ways.front(), engine, false);  // the engine's measureTransform itself
+  std::vector<std::unique_ptr<Pass>> passes;
+  for (const Way& way : ways) {
+    passes.push_back(std::make_unique<Pass>(w));
+    runAll(w, way, *passes.back(), true);
+  }
+  const Way narrow_way = flannWay("flann", 0.25, 10, false);
+  Pass narrow(w);
+  runAll(w, narrow_way, narrow, true);
 
   // ---- summary ----
-  std::printf("\n== summary (segment index; %s; %s; one thread, same process) ==\n", cpu.c_str(),
-              date.c_str());
-  std::printf("%zu pairs, %zu candidates; time per pair = build its index + evaluate all its candidates; "
-              "median of %s\n",
-              w.pairs.size(), w.total_candidates, "the repetitions");
   const auto sec = [&](const std::string& name) {
     const auto it = reporter.seconds.find(name);
     return it == reporter.seconds.end() ? -1.0 : median(it->second);
   };
-  const double t_grid = sec("BM_PerPair/grid"), t_flann = sec("BM_PerPair/flann"),
-               t_brute = sec("BM_PerPair/brute");
-  const double b_grid = sec("BM_Build/grid"), b_flann = sec("BM_Build/flann");
-  std::printf("%6s %16s %12s %14s %18s\n", "way", "ns/candidate", "us/pair", "build us/pair",
-              "tests/M2 segment");
-  const auto row = [&](const char* name, double t, double b, std::size_t tested) {
-    if (t < 0) {
-      std::printf("%6s %16s\n", name, "(not run)");
-      return;
+  std::printf("\n== summary (segment index; %s; %s; one thread, same process) ==\n", cpu.c_str(),
+              date.c_str());
+  std::printf("%zu pairs, %zu candidates. Per pair = build the index of M1 + measure all the pair's "
+              "candidates; median over the repetitions.\n",
+              w.pairs.size(), w.total_candidates);
+  std::printf("%12s %14s %10s %14s %17s %15s %9s\n", "way", "ns/candidate", "us/pair", "build us/pair",
+              "tests/M2 segment", "time grid/way", "differ");
+  const double t_grid = sec("BM_PerPair/" + ways.front().name);
+  bool same = mismatches(engine, *passes.front(), nullptr) == 0;
+  for (std::size_t i = 0; i < ways.size(); ++i) {
+    const Way& way = ways[i];
+    const double t = sec("BM_PerPair/" + way.name), b = sec("BM_Build/" + way.name);
+    const std::size_t differ = mismatches(*passes.front(), *passes[i], nullptr);
+    same = same && differ == 0;
+    char ns[32] = "(not run)", us[32] = "-", build[32] = "-", ratio[32] = "-";
+    if (t > 0) {
+      std::snprintf(ns, sizeof ns, "%.1f", 1e9 * t / nc);
+      std::snprintf(us, sizeof us, "%.1f", 1e6 * t / np);
+      if (t_grid > 0) std::snprintf(ratio, sizeof ratio, "%.3f", t_grid / t);
     }
-    char build[32] = "-";
-    if (b >= 0) std::snprintf(build, sizeof build, "%.1f", 1e6 * b / np);
-    std::printf("%6s %16.1f %12.1f %14s %18.2f\n", name, 1e9 * t / nc, 1e6 * t / np, build,
-                static_cast<double>(tested) / moved);
-  };
-  row("grid", t_grid, b_grid, grid.tested);
-  row("flann", t_flann, b_flann, flann.tested);
-  row("brute", t_brute, -1, brute.tested);
-  if (t_grid > 0 && t_flann > 0 && t_brute > 0) {
-    std::printf("time ratio grid/FLANN = %.3f (grid %.2fx faster than FLANN)\n", t_grid / t_flann,
-                t_flann / t_grid);
-    std::printf("time ratio grid/brute = %.3f (grid %.2fx faster than brute force)\n", t_grid / t_brute,
-                t_brute / t_grid);
+    if (b > 0) std::snprintf(build, sizeof build, "%.2f", 1e6 * b / np);
+    std::printf("%12s %14s %10s %14s %17.2f %15s %9zu\n", way.name.c_str(), ns, us, build,
+                static_cast<double>(passes[i]->tested) / moved, ratio, differ);
   }
-  std::printf("measures differing from the grid's (==, of %zu): brute force %zu, FLANN %zu, "
-              "engine measureTransform vs the bench's copy %zu\n",
-              w.total_candidates, d_brute, d_flann, d_engine);
-  std::printf("FLANN with the narrower radius max_distance + spacing/2 = %.3f m (untimed): %zu differ "
-              "(largest difference %.4f m), %.2f tests/M2 segment\n",
-              kNarrowRadius, d_narrow, worst_narrow, static_cast<double>(narrow.tested) / moved);
-  const bool same = d_brute == 0 && d_flann == 0 && d_engine == 0;
-  std::printf("identical measures grid = brute = FLANN: %s\n", same ? "yes" : "NO");
+  for (std::size_t i = 1; i < ways.size(); ++i) {
+    const double t = sec("BM_PerPair/" + ways[i].name);
+    if (t > 0 && t_grid > 0)
+      std::printf("grid/%s time ratio %.3f: the grid is %.2fx %s\n", ways[i].name.c_str(), t_grid / t,
+                  t_grid < t ? t / t_grid : t_grid / t, t_grid < t ? "faster" : "SLOWER");
+  }
+  double worst = 0;
+  const std::size_t d_narrow = mismatches(*passes.front(), narrow, &worst);
+  std::printf("differ = candidates whose measure is not == the grid's, of %zu; the engine's "
+              "measureTransform vs the bench's instrumented copy: %zu\n",
+              w.total_candidates, mismatches(engine, *passes.front(), nullptr));
+  std::printf("flann with the narrower radius max_distance + spacing/2 = %.3f m (no superset guarantee; "
+              "untimed): %zu differ (largest difference %.4f m), %.2f tests/M2 segment\n",
+              narrow_way.radius, d_narrow, worst, static_cast<double>(narrow.tested) / moved);
+  std::printf("identical measures grid = brute force = FLANN on every candidate: %s\n", same ? "yes" : "NO");
   return same ? 0 : 1;
 }

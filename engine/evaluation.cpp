@@ -41,9 +41,11 @@ bool SegmentTest::operator()(const Segment& s1, const Segment& s2, SegmentMatch&
   return true;
 }
 
-SegmentIndex::SegmentIndex(const std::vector<Segment>& m1, double max_distance, double cell_size)
-    : m1_(&m1), cell_(cell_size) {
+SegmentIndex::SegmentIndex(const std::vector<Segment>& m1, double max_distance, double cell_size,
+                           std::size_t grid_above)
+    : m1_(&m1), linear_(m1.size() <= grid_above), cell_(cell_size) {
   if (!(cell_size > 0)) throw InvalidArgument("SegmentIndex cell_size must be > 0");
+  if (linear_) return;
   double xmin = 0, ymin = 0, xmax = 0, ymax = 0;
   bool first = true;
   for (const auto& s : m1) {

@@ -44,10 +44,13 @@ inline bool matchSegments(const Segment& s1, const Segment& s2_moved, const Matc
 
 // A spatial index over M1's segments: a uniform grid whose cells list the segments passing within
 // max_distance of them. A query returns the few M1 segments near a moved M2 segment, so that one
-// evaluation costs about O(n2 * k) instead of O(n2 * n1).
+// evaluation costs about O(n2 * k) instead of O(n2 * n1). Below `grid_above` segments the index is a
+// plain list: walking the grid costs more than testing a dozen segments (bench/segment_index_bench on
+// intel's scans of ~11 segments: the grid 1.31x slower than brute force, FLANN 3.1x slower than the grid).
 class SegmentIndex {
  public:
-  SegmentIndex(const std::vector<Segment>& m1, double max_distance, double cell_size = 1.0);
+  SegmentIndex(const std::vector<Segment>& m1, double max_distance, double cell_size = 1.0,
+               std::size_t grid_above = 16);
 
   const std::vector<Segment>& segments() const { return *m1_; }
   // Calls f(index) once for every M1 segment whose dilated cells the query segment crosses.
@@ -59,8 +62,9 @@ class SegmentIndex {
  private:
   long cellOf(double x, double y) const;
   const std::vector<Segment>* m1_;
-  double cell_, x0_, y0_;
-  long nx_, ny_;
+  bool linear_ = false;
+  double cell_, x0_ = 0, y0_ = 0;
+  long nx_ = 0, ny_ = 0;
   std::vector<std::uint32_t> start_;   // CSR: cell -> [start_[c], start_[c+1]) in items_
   std::vector<std::uint32_t> items_;
 };
@@ -86,6 +90,10 @@ double measureTransformBruteForce(const std::vector<Segment>& m1, const std::vec
 template <class F>
 void SegmentIndex::forEachNear(const Segment& q, std::vector<std::uint32_t>& stamp,
                                std::uint32_t& epoch, F&& f) const {
+  if (linear_) {
+    for (std::uint32_t s = 0; s < m1_->size(); ++s) f(s);
+    return;
+  }
   if (++epoch == 0) {  // wrapped: old stamps could alias
     std::fill(stamp.begin(), stamp.end(), 0u);
     epoch = 1;

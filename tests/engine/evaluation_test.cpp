@@ -46,7 +46,7 @@ TEST(Evaluation, IndexedMeasureEqualsBruteForce) {
   std::uniform_real_distribution<double> u(-1, 1);
   const auto room = testing::irregularRoom();
   for (double cell : {0.25, 1.0, 3.0}) {
-    const SegmentIndex index(room, 0.15, cell);
+    const SegmentIndex index(room, 0.15, cell, /*grid_above=*/0);  // force the grid
     EvaluationScratch scratch;
     for (int k = 0; k < 500; ++k) {
       const Pose2 truth(3 * u(rng), 3 * u(rng), 3 * u(rng));
