@@ -7,6 +7,7 @@ add_library(selfloc_engine
   matcher.cpp
   point_refinement.cpp
   refinement.cpp
+  vote_grid.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

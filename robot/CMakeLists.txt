@@ -4,11 +4,16 @@ add_library(selfloc_robot
   cli_args.cpp
   json_writer.cpp
   svg.cpp
+  map_io.cpp
+  integration.cpp
+  integration_outputs.cpp
+  odometry.cpp
   pairs_protocol.cpp
   progress.cpp
+  trajectory.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
-target_link_libraries(selfloc_robot PUBLIC selfloc::sensors)
+target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)

@@ -12,9 +12,12 @@
 #include "engine/matcher.h"
 #include "robot/atomic_file.h"
 #include "robot/cli_args.h"
+#include "robot/integration_outputs.h"
+#include "robot/json_writer.h"
 #include "robot/pairs_protocol.h"
 #include "robot/progress.h"
 #include "robot/svg.h"
+#include "robot/trajectory.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 #include "sensors/sim/laser_sim.h"
@@ -213,6 +216,90 @@ int runSimulate(const Args& a) {
   return 0;
 }
 
+// ---- evaluate ----
+const CommandSpec kEvaluateSpec{
+    "evaluate", "TRAJ.tum LOG",
+    "Scores a TUM trajectory against a log's reference poses: ATE and RPE of protocol P3.",
+    {"TRAJ.tum", "LOG"},
+    {{"spacing", "METRES", "RPE: distance between the reference positions of the two poses", "1.0"},
+     {"json", "FILE", "also write the figures as JSON", ""},
+     kSkipBad},
+    "Poses are associated by stamp (nearest within 1 ms). The log's stamps are its FLASER ipc\n"
+    "timestamps, or the scan indices when those are not strictly increasing (the rule of the\n"
+    "trajectories selfloc writes). ATE: RMSE of the positions after the best rigid SE(2) alignment. RPE: mean\n"
+    "translation and rotation error of the relative motions between poses --spacing apart."};
+
+int runEvaluate(const Args& a) {
+  const double spacing = a.getDouble("spacing");
+  if (!(spacing > 0)) throw InvalidArgument("--spacing must be > 0");
+  const Trajectory estimate = readTum(a.positional(0));
+  const auto log = readLog(a, a.positional(1));
+  const AlignedErrors e = evaluateTrajectory(estimate, referenceTrajectory(log), spacing);
+  std::printf("poses       %zu of %zu associated with the %zu reference poses of %s\n", e.poses, estimate.size(),
+              log.scans.size(), log.path.c_str());
+  std::printf("ATE RMSE    %.4f m (alignment x=%.4f m  y=%.4f m  theta=%.3f deg)\n", e.ate_rmse_m, e.alignment.x,
+              e.alignment.y, radToDeg(e.alignment.theta));
+  if (e.rpe_pairs > 0)
+    std::printf("RPE (%g m)   %.4f m  %.3f deg  (mean over %zu pairs)\n", spacing, e.rpe_trans_m, e.rpe_rot_deg,
+                e.rpe_pairs);
+  else
+    std::printf("RPE (%g m)   n/a (no two associated poses are %g m apart)\n", spacing, spacing);
+  if (const auto path = a.maybe("json")) {
+    JsonWriter w;
+    w.beginObject().field("protocol", "P3 evaluate").field("trajectory", a.positional(0)).field("log", log.path);
+    w.field("spacing_m", spacing).field("estimate_poses", estimate.size());
+    writeErrorFields(w, e);
+    w.endObject();
+    writeFileAtomically(*path, w.str());
+    std::printf("wrote %s\n", path->c_str());
+  }
+  return 0;
+}
+
+// ---- integrate ----
+const CommandSpec kIntegrateSpec{
+    "integrate", "LOG",
+    "Integrates a whole laser log into a trajectory and a map (protocol P3; paper section 4 and the\n"
+    "vote grid of section 2.3), without the log's reference poses.",
+    {"LOG"},
+    {{"out", "DIR", "output folder: trajectory.tum, map.yaml + map.pgm, map.png, segments.svg, report.json", "out"},
+     {"no-odometry", "", "do not use the ODOM lines as a prior (the last motion is the guess instead)", ""},
+     {"no-loop-closure", "", "open loop (the default for now: loop closure is not implemented yet)", ""},
+     {"local-map", "N", "previous scans whose segments form the local map each scan is matched onto", "5"},
+     kThreads,
+     kSkipBad},
+    "Each scan is matched onto a local map of the previous ones, with the odometry increment (ODOM\n"
+    "lines) as the prior where the log has it; a match below 30% of the scan's segment length keeps\n"
+    "the prior and counts as a fallback. When the log carries reference poses, report.json holds ATE\n"
+    "and RPE(1 m) against them (P3). Every output is written to a temporary name and renamed."};
+
+int runIntegrate(const Args& a) {
+  const auto log = readLog(a, a.positional(0));
+  IntegrateOptions o;
+  o.use_odometry = !a.flag("no-odometry");
+  o.local_map_scans = static_cast<std::size_t>(intOption(a, "local-map", 1, 1000));
+  o.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
+  std::unique_ptr<ProgressBar> progress;
+  const IntegrationResult r = integrateLog(log, o, [&](std::size_t done, std::size_t total) {
+    if (!progress) progress = std::make_unique<ProgressBar>("scans", total);
+    progress->update(done);
+  });
+  progress.reset();
+  // Corrected Radish logs and selfloc's simulated logs carry the reference pose on every FLASER line.
+  const IntegrationReport report = reportOf(log, r, o.use_odometry && r.odometry_intervals > 0, true);
+  const std::string png = writeIntegrationOutputs(log, r, report, a.get("out"));
+  std::printf("integrated %zu scans in %.2f s (%.0f scans/s), %zu fallback(s), odometry %s, loop closure off\n",
+              report.scans, report.seconds, report.seconds > 0 ? report.scans / report.seconds : 0.0,
+              report.fallbacks, report.odometry ? "used" : "not used");
+  if (report.errors)
+    std::printf("against the reference poses: ATE %.3f m, RPE(1 m) %.3f m / %.2f deg\n",
+                report.errors->ate_rmse_m, report.errors->rpe_trans_m, report.errors->rpe_rot_deg);
+  std::printf("wrote %s/{trajectory.tum, map.yaml, map.pgm, map.png, segments.svg, report.json}\n",
+              a.get("out").c_str());
+  std::printf("picture: %s\n", png.c_str());
+  return 0;
+}
+
 struct Command {
   const CommandSpec* spec;
   int (*run)(const Args&);
@@ -222,6 +309,8 @@ const Command kCommands[] = {
     {&kSegmentsSpec, runSegments},
     {&kPairsSpec, runPairsCommand},
     {&kSimulateSpec, runSimulate},
+    {&kIntegrateSpec, runIntegrate},
+    {&kEvaluateSpec, runEvaluate},
 };
 
 void printUsage(std::FILE* f) {
