@@ -27,6 +27,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(engine)

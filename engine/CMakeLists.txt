@@ -1,4 +1,5 @@
-# selfloc::engine: sensor-independent geometry, candidates, scoring, matching. Eigen + oneTBB only.
+# selfloc::engine: sensor-independent geometry, candidates, scoring, matching, pose graphs.
+# Eigen + oneTBB; Ceres (pose_graph.cpp only, PRIVATE).
 add_library(selfloc_engine
   corner.cpp
   free_space.cpp
@@ -6,9 +7,10 @@ add_library(selfloc_engine
   evaluation.cpp
   matcher.cpp
   point_refinement.cpp
+  pose_graph.cpp
   refinement.cpp
   vote_grid.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(selfloc_engine PUBLIC Eigen3::Eigen TBB::tbb)
+target_link_libraries(selfloc_engine PUBLIC Eigen3::Eigen TBB::tbb PRIVATE Ceres::ceres)

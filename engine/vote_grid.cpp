@@ -252,4 +252,22 @@ void VoteGrid::addScan(const Pose2& sensor, double angle_min, double angle_incre
   }
 }
 
+double freeCellIoU(const VoteGrid& a, const VoteGrid& b) {
+  if (a.resolution() != b.resolution()) throw InvalidArgument("freeCellIoU: grids of different resolutions");
+  if (a.empty() && b.empty()) return 0.0;
+  const CellIndex a0 = a.firstCell(), b0 = b.firstCell();
+  const long x0 = a.empty() ? b0.x : b.empty() ? a0.x : std::min(a0.x, b0.x);
+  const long y0 = a.empty() ? b0.y : b.empty() ? a0.y : std::min(a0.y, b0.y);
+  const long x1 = std::max(a.empty() ? x0 : a0.x + a.width() - 1, b.empty() ? x0 : b0.x + b.width() - 1);
+  const long y1 = std::max(a.empty() ? y0 : a0.y + a.height() - 1, b.empty() ? y0 : b0.y + b.height() - 1);
+  std::size_t both = 0, either = 0;
+  for (long y = y0; y <= y1; ++y)
+    for (long x = x0; x <= x1; ++x) {
+      const bool fa = a.state(x, y) == CellState::Free, fb = b.state(x, y) == CellState::Free;
+      both += fa && fb;
+      either += fa || fb;
+    }
+  return either ? static_cast<double>(both) / static_cast<double>(either) : 0.0;
+}
+
 }  // namespace selfloc

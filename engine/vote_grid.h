@@ -130,4 +130,8 @@ class VoteGrid {
   bool empty_ = true;
 };
 
+// Intersection over union of the two grids' Free cells (same resolution required; cells on the
+// common lattice): how well a map built from estimated poses agrees with one from reference poses.
+double freeCellIoU(const VoteGrid& a, const VoteGrid& b);
+
 }  // namespace selfloc

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/matcher.h"
+#include "engine/pose_graph.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 
@@ -21,6 +22,27 @@ struct IntegrateOptions {
   double prior_max_translation = 0.5;  // metres: odometry gate
   double prior_max_rotation_deg = 15;  // degrees
   int threads = 1;
+  // Loop closure: every `loop_stride`-th scan is matched onto the scans near it (within
+  // `loop_radius` on the current estimate) that are at least `loop_min_gap` scans older, with the
+  // estimate as a prior gated to `loop_gate_translation` / `loop_gate_rotation_deg`; a match above
+  // `loop_min_fraction` whose correction is plausible for the distance travelled since (at most
+  // loop_max_correction + loop_drift_per_metre * path length) becomes a robust edge of a pose graph
+  // (Ceres) over the sequential matches. Detection and optimization alternate `loop_rounds` times.
+  bool loop_closure = true;
+  std::size_t loop_stride = 2;
+  std::size_t loop_min_gap = 30;
+  std::size_t loop_candidates = 3;
+  double loop_radius = 4.0;
+  double loop_gate_translation = 1.5;
+  double loop_gate_rotation_deg = 30;
+  double loop_min_fraction = 0.6;
+  double loop_min_point_inliers = 0.3;  // fraction of the new scan's points within 5 cm of the old's
+  double loop_max_correction = 0.3;
+  double loop_drift_per_metre = 0.05;
+  int loop_rounds = 2;
+  // After optimizing, a loop edge the graph disagrees with by more than this is dropped.
+  double loop_consistency_translation = 0.3;  // metres
+  double loop_consistency_rotation_deg = 3.0;
   laser::SegmentExtractionOptions extraction;
   MatcherOptions matcher;             // threads is set from the field above
   void validate() const;
@@ -32,6 +54,9 @@ struct IntegrationResult {
   std::vector<PartialMap> maps;    // per scan, in its own frame (segments and free space)
   std::size_t fallbacks = 0;
   std::size_t odometry_intervals = 0;  // intervals with an odometry prior
+  std::size_t loops_tried = 0;         // loop-closure matches attempted
+  std::size_t loops = 0;               // loop edges in the final pose graph
+  std::vector<PoseEdge> loop_edges;    // those edges
   double seconds = 0.0;            // integration only (parsing excluded)
 };
 

@@ -10,11 +10,12 @@
 
 namespace selfloc {
 
-VoteGrid buildVoteGrid(const IntegrationResult& result, const VoteGridOptions& options) {
+VoteGrid buildVoteGrid(const std::vector<PartialMap>& maps, const std::vector<Pose2>& poses,
+                       const VoteGridOptions& options) {
   VoteGrid grid(options);
-  for (std::size_t k = 0; k < result.poses.size(); ++k) {
-    const FreeSpace& f = result.maps[k].free_space;
-    grid.addScan(result.poses[k] * f.sensor, f.angle_min, f.angle_increment, f.range);
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const FreeSpace& f = maps[k].free_space;
+    grid.addScan(poses[k] * f.sensor, f.angle_min, f.angle_increment, f.range);
   }
   return grid;
 }
@@ -26,12 +27,19 @@ IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult&
   r.scans = result.poses.size();
   r.seconds = result.seconds;
   r.fallbacks = result.fallbacks;
+  r.loops = result.loops;
   r.odometry = odometry;
   if (has_reference && r.scans >= 2) {
     const std::vector<double> stamps = scanStamps(log);
     Trajectory est;
     for (std::size_t k = 0; k < r.scans; ++k) est.push_back({stamps[k], result.poses[k]});
     r.errors = evaluateTrajectory(est, referenceTrajectory(log));
+    std::vector<Pose2> aligned, reference;
+    for (std::size_t k = 0; k < r.scans; ++k) {
+      aligned.push_back(r.errors->alignment * result.poses[k]);
+      reference.push_back(log.scans[k].pose);
+    }
+    r.map_free_iou = freeCellIoU(buildVoteGrid(result.maps, aligned), buildVoteGrid(result.maps, reference));
   }
   return r;
 }
@@ -46,8 +54,10 @@ std::string reportJson(const IntegrationReport& r) {
       .field("scans_per_s", r.seconds > 0 ? static_cast<double>(r.scans) / r.seconds : 0.0)
       .field("fallbacks", r.fallbacks)
       .field("odometry", r.odometry)
-      .field("loop_closure", r.loop_closure);
+      .field("loop_closure", r.loop_closure)
+      .field("loop_edges", r.loops);
   if (r.errors) writeErrorFields(w, *r.errors);
+  if (r.map_free_iou) w.field("map_free_iou", *r.map_free_iou);
   w.endObject();
   return w.str();
 }
@@ -64,7 +74,7 @@ std::string writeIntegrationOutputs(const laser::CarmenLog& log, const Integrati
   for (std::size_t k = 0; k < result.poses.size(); ++k) traj.push_back({stamps[k], result.poses[k]});
   writeTum(traj, (d / "trajectory.tum").string());
 
-  const VoteGrid grid = buildVoteGrid(result);
+  const VoteGrid grid = buildVoteGrid(result.maps, result.poses);
   writeMapServer(grid, (d / "map.yaml").string(), "map.pgm");
   const std::string png = (d / "map.png").string();
   writeMapPng(grid, result.poses, png);

@@ -11,8 +11,9 @@
 
 namespace selfloc {
 
-// The vote grid of section 2.3 built from every scan's free space at its integrated pose.
-VoteGrid buildVoteGrid(const IntegrationResult& result, const VoteGridOptions& options = {});
+// The vote grid of section 2.3 built from every scan's free space at the given world poses.
+VoteGrid buildVoteGrid(const std::vector<PartialMap>& maps, const std::vector<Pose2>& poses,
+                       const VoteGridOptions& options = {});
 
 struct IntegrationReport {
   std::string dataset;
@@ -21,7 +22,11 @@ struct IntegrationReport {
   std::size_t fallbacks = 0;
   bool odometry = false;
   bool loop_closure = false;
+  std::size_t loops = 0;
   std::optional<AlignedErrors> errors;  // when the log has reference poses (P3)
+  // Free-cell IoU of the grid at the (ATE-aligned) estimated poses against the grid at the
+  // reference poses, when the log has them.
+  std::optional<double> map_free_iou;
 };
 
 IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult& result,

@@ -264,7 +264,7 @@ const CommandSpec kIntegrateSpec{
     {"LOG"},
     {{"out", "DIR", "output folder: trajectory.tum, map.yaml + map.pgm, map.png, segments.svg, report.json", "out"},
      {"no-odometry", "", "do not use the ODOM lines as a prior (the last motion is the guess instead)", ""},
-     {"no-loop-closure", "", "open loop (the default for now: loop closure is not implemented yet)", ""},
+     {"no-loop-closure", "", "open loop: no loop-closure edges, no pose-graph optimization", ""},
      {"local-map", "N", "previous scans whose segments form the local map each scan is matched onto", "5"},
      kThreads,
      kSkipBad},
@@ -277,6 +277,7 @@ int runIntegrate(const Args& a) {
   const auto log = readLog(a, a.positional(0));
   IntegrateOptions o;
   o.use_odometry = !a.flag("no-odometry");
+  o.loop_closure = !a.flag("no-loop-closure");
   o.local_map_scans = static_cast<std::size_t>(intOption(a, "local-map", 1, 1000));
   o.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
   std::unique_ptr<ProgressBar> progress;
@@ -286,14 +287,20 @@ int runIntegrate(const Args& a) {
   });
   progress.reset();
   // Corrected Radish logs and selfloc's simulated logs carry the reference pose on every FLASER line.
-  const IntegrationReport report = reportOf(log, r, o.use_odometry && r.odometry_intervals > 0, true);
+  IntegrationReport report = reportOf(log, r, o.use_odometry && r.odometry_intervals > 0, true);
+  report.loop_closure = o.loop_closure;
   const std::string png = writeIntegrationOutputs(log, r, report, a.get("out"));
-  std::printf("integrated %zu scans in %.2f s (%.0f scans/s), %zu fallback(s), odometry %s, loop closure off\n",
+  std::printf("integrated %zu scans in %.2f s (%.0f scans/s), %zu fallback(s), odometry %s, ",
               report.scans, report.seconds, report.seconds > 0 ? report.scans / report.seconds : 0.0,
               report.fallbacks, report.odometry ? "used" : "not used");
+  if (o.loop_closure)
+    std::printf("%zu loop edge(s) of %zu tried\n", r.loops, r.loops_tried);
+  else
+    std::printf("loop closure off\n");
   if (report.errors)
-    std::printf("against the reference poses: ATE %.3f m, RPE(1 m) %.3f m / %.2f deg\n",
-                report.errors->ate_rmse_m, report.errors->rpe_trans_m, report.errors->rpe_rot_deg);
+    std::printf("against the reference poses: ATE %.3f m, RPE(1 m) %.3f m / %.2f deg, map free-cell IoU %.3f\n",
+                report.errors->ate_rmse_m, report.errors->rpe_trans_m, report.errors->rpe_rot_deg,
+                report.map_free_iou.value_or(0.0));
   std::printf("wrote %s/{trajectory.tum, map.yaml, map.pgm, map.png, segments.svg, report.json}\n",
               a.get("out").c_str());
   std::printf("picture: %s\n", png.c_str());

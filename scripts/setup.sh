@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config ninja-build
   libeigen3-dev libtbb-dev libflann-dev zlib1g-dev
-  libpcl-dev
+  libpcl-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

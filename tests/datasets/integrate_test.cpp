@@ -1,0 +1,125 @@
+// Batch integration (issue 3, protocol P3) on selfloc's simulated office and on the real Radish logs.
+// Release only (the dataset label): a whole log is too slow for the sanitizer pass. Floors sit a
+// little beyond what was measured on 2026-12-12 (README), so a regression fails.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "robot/integration.h"
+#include "robot/integration_outputs.h"
+#include "robot/trajectory.h"
+#include "sensors/sim/laser_sim.h"
+
+namespace selfloc {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+AlignedErrors errorsOf(const laser::CarmenLog& log, const IntegrationResult& r) {
+  return *reportOf(log, r, true, true).errors;
+}
+
+TEST(IntegrateSimulated, OfficeWithoutOdometryBelowFiveCentimetres) {
+  const laser::CarmenLog log = laser::readCarmenLog(std::string(SELFLOC_DATA_DIR) + "/office.log");
+  IntegrateOptions o;
+  o.use_odometry = false;  // the prior comes from the matcher alone
+  const IntegrationResult r = integrateLog(log, o);
+  const AlignedErrors e = errorsOf(log, r);
+  EXPECT_EQ(r.odometry_intervals, 0u);
+  EXPECT_LT(e.ate_rmse_m, 0.05);  // measured 0.013 m
+  EXPECT_GT(r.loops, 0u);
+}
+
+// The paper's Figures 11-12: a door open in one pass and closed in the next must not cause a wrong
+// match. Two doors the route does not go through change state between the passes.
+TEST(IntegrateSimulated, DoorsChangingBetweenPassesCauseNoWrongMatch) {
+  const sim::FloorPlan plan = sim::readFloorPlan(std::string(SELFLOC_DATA_DIR) + "/office.plan");
+  sim::LaserSimOptions so;
+  so.passes = 2;
+  so.closed_doors_per_pass = {{}, {"office_w", "office_e"}};
+  laser::CarmenLog log = sim::simulateLog(plan, so);
+  IntegrateOptions o;
+  o.use_odometry = false;
+  const IntegrationResult r = integrateLog(log, o);
+  const AlignedErrors e = errorsOf(log, r);
+  EXPECT_LT(e.ate_rmse_m, 0.05);
+  // Every sequential step is right to 5 cm / 1 degree: no scan was matched onto a wrong place.
+  for (std::size_t k = 1; k < r.poses.size(); ++k) {
+    const PoseError d = poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose),
+                                  r.poses[k - 1].inverse() * r.poses[k]);
+    EXPECT_LT(d.trans, 0.05) << "scan " << k;
+    EXPECT_LT(d.rot, degToRad(1.0)) << "scan " << k;
+  }
+}
+
+struct RealFloor {
+  const char* dataset;
+  double max_ate_m, max_rpe_trans_m, max_rpe_rot_deg, min_free_iou;
+};
+
+class IntegrateReal : public ::testing::TestWithParam<RealFloor> {};
+
+TEST_P(IntegrateReal, ErrorsAndMapWithinFloors) {
+  const RealFloor f = GetParam();
+  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/" + f.dataset + "-corrected.log.gz";
+  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
+  const laser::CarmenLog log = laser::readCarmenLog(path);
+  const IntegrationResult r = integrateLog(log, IntegrateOptions{});
+  const IntegrationReport rep = reportOf(log, r, true, true);
+  EXPECT_LT(rep.errors->ate_rmse_m, f.max_ate_m);
+  EXPECT_LT(rep.errors->rpe_trans_m, f.max_rpe_trans_m);
+  EXPECT_LT(rep.errors->rpe_rot_deg, f.max_rpe_rot_deg);
+  EXPECT_GT(*rep.map_free_iou, f.min_free_iou);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Radish, IntegrateReal,
+    ::testing::Values(RealFloor{"intel", 3.0, 0.07, 1.0, 0.58},   // measured 2.66 m, 0.055 m, 0.77 deg, 0.613
+                      RealFloor{"aces", 0.6, 0.08, 0.7, 0.74}),   // measured 0.42 m, 0.065 m, 0.56 deg, 0.775
+    [](const auto& info) { return std::string(info.param.dataset); });
+
+// Killing a run at any moment leaves no partial output: every file under its final name is the
+// complete file a full run writes (outputs are deterministic; report.json holds a time, so it is
+// checked for being whole instead).
+TEST(IntegrateOutputs, KilledRunsLeaveNoPartialFile) {
+  const std::string bin = std::string(SELFLOC_BIN_DIR) + "/selfloc";
+  if (!fs::exists(bin)) GTEST_SKIP() << bin << " is not built";
+  const fs::path root = fs::temp_directory_path() / ("selfloc-kill-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  const std::string log = std::string(SELFLOC_DATA_DIR) + "/office.log";
+  const fs::path full = root / "full";
+  ASSERT_EQ(std::system((bin + " integrate " + log + " --out " + full.string() + " > /dev/null").c_str()), 0);
+  const char* files[] = {"trajectory.tum", "map.yaml", "map.pgm", "map.png", "segments.svg", "report.json"};
+  for (int k = 0; k < 8; ++k) {
+    const fs::path dir = root / ("killed" + std::to_string(k));
+    const double delay = 1.0 + 0.5 * k;  // seconds: across the run and its writing at the end
+    const std::string cmd = "timeout -s KILL " + std::to_string(delay) + " " + bin + " integrate " + log +
+                            " --out " + dir.string() + " > /dev/null 2>&1";
+    (void)std::system(cmd.c_str());
+    for (const char* name : files) {
+      const fs::path p = dir / name;
+      if (!fs::exists(p)) continue;
+      if (std::string(name) == "report.json") {
+        const std::string s = slurp(p);
+        EXPECT_NE(s.find("\"rpe_rot_deg\""), std::string::npos) << p;
+        EXPECT_EQ(s.back(), '\n') << p;
+      } else {
+        EXPECT_EQ(slurp(p), slurp(full / name)) << p << " is not the complete file";
+      }
+    }
+  }
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace selfloc
