@@ -30,23 +30,42 @@ PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(ce
       const Vec2 t = raw[k + 1] - raw[k - 1];
       if (t.norm() > 1e-6) n = Vec2(-t.y(), t.x()).normalized();
     }
-    cells_[key(cellOf(raw[k].x()), cellOf(raw[k].y()))].push_back(static_cast<std::uint32_t>(p_.size()));
     p_.push_back(raw[k]);
     n_.push_back(n);
   }
+  if (p_.empty()) return;
+  double x1 = p_[0].x(), y1 = p_[0].y();
+  x0_ = x1, y0_ = y1;
+  for (const Vec2& q : p_) x0_ = std::min(x0_, q.x()), y0_ = std::min(y0_, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+  nx_ = static_cast<long>((x1 - x0_) / cell_) + 1;
+  ny_ = static_cast<long>((y1 - y0_) / cell_) + 1;
+  start_.assign(static_cast<std::size_t>(nx_ * ny_ + 1), 0);
+  std::vector<std::uint32_t> cell_of(p_.size());
+  for (std::size_t k = 0; k < p_.size(); ++k) {
+    const long cx = std::min(nx_ - 1, static_cast<long>((p_[k].x() - x0_) / cell_));
+    const long cy = std::min(ny_ - 1, static_cast<long>((p_[k].y() - y0_) / cell_));
+    cell_of[k] = static_cast<std::uint32_t>(cy * nx_ + cx);
+    ++start_[cell_of[k] + 1];
+  }
+  for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+  items_.resize(p_.size());
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t k = 0; k < p_.size(); ++k) items_[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
 }
 
 long PointSet::nearest(const Vec2& q, double gate) const {
-  const long cx = cellOf(q.x()), cy = cellOf(q.y());
+  if (p_.empty()) return -1;
+  const long cx = static_cast<long>(std::floor((q.x() - x0_) / cell_));
+  const long cy = static_cast<long>(std::floor((q.y() - y0_) / cell_));
   long best = -1;
   double best_d2 = gate * gate;
-  // Cells are visited in a fixed order and points in index order; strict < keeps the lowest index
-  // among equidistant points, so the result does not depend on the hash map's layout.
-  for (long dy = -1; dy <= 1; ++dy)
-    for (long dx = -1; dx <= 1; ++dx) {
-      const auto it = cells_.find(key(cx + dx, cy + dy));
-      if (it == cells_.end()) continue;
-      for (std::uint32_t k : it->second) {
+  // Cells in a fixed order and points in index order; strict < keeps the lowest index among
+  // equidistant points.
+  for (long y = std::max(0L, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y)
+    for (long x = std::max(0L, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
+      const std::size_t c = static_cast<std::size_t>(y * nx_ + x);
+      for (std::uint32_t it = start_[c]; it < start_[c + 1]; ++it) {
+        const std::uint32_t k = items_[it];
         const double d2 = (p_[k] - q).squaredNorm();
         if (d2 < best_d2 || (d2 == best_d2 && best >= 0 && static_cast<long>(k) < best))
           best_d2 = d2, best = static_cast<long>(k);

@@ -3,7 +3,8 @@
 // scan points). Segments drop clutter shorter than the extraction's minimum; in a corridor that clutter
 // (door frames, pipes, furniture legs) is what fixes the position along the walls, so the final pose is
 // polished on every point, after the segment machinery has found the right basin.
-#include <unordered_map>
+#include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "engine/free_space.h"
@@ -21,8 +22,9 @@ struct PointRefineOptions {
   void validate() const;
 };
 
-// The points of a FreeSpace (map frame) with their normals and a hash grid for nearest-point look-ups.
-// Built once per map and reused by every refinement and inlier count on it.
+// The points of a FreeSpace (map frame) with their normals and a dense grid over their bounding box
+// (cells in CSR form) for nearest-point look-ups. Built once per map and reused by every refinement
+// and inlier count on it.
 class PointSet {
  public:
   PointSet(const FreeSpace& free, double normal_neighbour_distance, double cell);
@@ -33,11 +35,12 @@ class PointSet {
   long nearest(const Vec2& q, double gate) const;
 
  private:
-  long cellOf(double v) const { return static_cast<long>(std::floor(v / cell_)); }
-  static long long key(long x, long y) { return (static_cast<long long>(x) << 32) ^ (y & 0xffffffffLL); }
   std::vector<Vec2> p_, n_;
   double cell_;
-  std::unordered_map<long long, std::vector<std::uint32_t>> cells_;
+  double x0_ = 0, y0_ = 0;
+  long nx_ = 0, ny_ = 0;
+  std::vector<std::uint32_t> start_;  // cell -> [start_[c], start_[c+1]) in items_
+  std::vector<std::uint32_t> items_;  // point indices, ascending within a cell
 };
 
 struct PointRefineResult {
