@@ -66,6 +66,8 @@ void closeLoops(const Matcher& matcher, const IntegrateOptions& o, IntegrationRe
         if (apart) chosen.push_back(j);
         if (chosen.size() >= o.loop_candidates) break;
       }
+      if (chosen.empty()) continue;
+      const PointSet pk(r.maps[k].free_space, 0.25, 0.05);
       for (std::size_t j : chosen) {
         ++r.loops_tried;
         const PartialMap around = localMap(r, j, j >= 2 ? j - 2 : 0, std::min(n - 1, j + 2));
@@ -77,7 +79,7 @@ void closeLoops(const Matcher& matcher, const IntegrateOptions& o, IntegrationRe
         if (!m.found || m.measure_fraction < o.loop_min_fraction) continue;
         // The points must agree too: a corridor aliased by one door still matches its walls' segments,
         // but most of its returns then miss the other scan's.
-        const PointSet pj(r.maps[j].free_space, 0.25, 0.05), pk(r.maps[k].free_space, 0.25, 0.05);
+        const PointSet pj(r.maps[j].free_space, 0.25, 0.05);
         if (pk.size() == 0 || static_cast<double>(pointInliers(pj, pk, m.T_1_2, 0.05)) <
                                   o.loop_min_point_inliers * static_cast<double>(pk.size()))
           continue;
