@@ -48,13 +48,18 @@ PclIcpResult pclIcpAlign(const std::vector<Vec2>& points1, const std::vector<Vec
   const auto source = toCloud(points2, options.max_range);
   if (target->size() < 3 || source->size() < 3 || options.stages.empty()) return result;
 
+  // Nearest neighbours come from PCL's default KdTreeFLANN. Its per-query knnSearch opens an OpenMP
+  // parallel region (one thread), which costs a futex system call in libgomp: on the shared 2-core VM
+  // that is about 1.1 us per query and two thirds of the time per pair (perf, intel noisy). It is the
+  // stock PCL a user gets, so it stays in the timings.
   Icp2D icp;
   icp.setTransformationEstimation(
       pcl::make_shared<pcl::registration::TransformationEstimation2D<pcl::PointXYZ, pcl::PointXYZ>>());
   icp.setInputSource(source);
   icp.setInputTarget(target);
   icp.setTransformationEpsilon(options.transformation_epsilon);
-  icp.setTransformationRotationEpsilon(1.0 - options.rotation_epsilon);  // PCL wants the cosine
+  // PCL wants the cosine; a threshold <= 0 would make it fall back to 1 - transformation_epsilon.
+  icp.setTransformationRotationEpsilon(1.0 - options.rotation_epsilon);
   icp.setEuclideanFitnessEpsilon(options.euclidean_fitness_epsilon);
   icp.setUseReciprocalCorrespondences(options.reciprocal_correspondences);
   Eigen::Matrix4f guess = toMatrix(initial);

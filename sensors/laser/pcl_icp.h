@@ -7,21 +7,24 @@
 
 namespace selfloc::laser {
 
-// One pcl::IterativeClosestPoint::align call: correspondence gate and stopping rules.
+// One pcl::IterativeClosestPoint::align call: its correspondence gate and iteration cap.
 struct PclIcpStage {
   double max_correspondence_distance = 1.0;  // metres
   int max_iterations = 50;
 };
 
+// The defaults are the configuration `selfloc pairs --method pcl-icp --prior noisy` uses (a guess within
+// about 0.3 m / 10 deg; see runPairs in robot/pairs_protocol.cpp for the measurements behind it).
 struct PclIcpOptions {
   // Coarse-to-fine: each stage is one align call started from the previous one's result (the first
   // from `initial`). Empty: no alignment, the initial guess is returned.
-  std::vector<PclIcpStage> stages{PclIcpStage{}};
-  // PCL's stopping rules, shared by the stages: squared translation change per iteration (m^2), the
-  // rotation change as 1 - cos(dtheta), and the relative change of the correspondences' MSE.
-  double transformation_epsilon = 1e-8;
-  double rotation_epsilon = 1e-8;
-  double euclidean_fitness_epsilon = 1e-6;
+  std::vector<PclIcpStage> stages{{0.5, 30}, {0.25, 30}, {0.1, 30}};
+  // PCL's stopping rules, shared by the stages (a stage stops at its cap, or when the last iteration
+  // moved less than both transformation epsilons, or changed the correspondences' MSE by less than
+  // the relative euclidean_fitness_epsilon):
+  double transformation_epsilon = 1e-6;  // squared translation change, m^2 (1 mm)
+  double rotation_epsilon = 1e-6;        // 1 - cos(rotation change) (0.08 deg)
+  double euclidean_fitness_epsilon = 1e-5;
   bool reciprocal_correspondences = false;  // setUseReciprocalCorrespondences
   double max_range = 0.0;  // metres: drop points farther than this from the robot origin (0: keep all)
 };
