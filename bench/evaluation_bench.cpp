@@ -40,6 +40,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench_log.h"
 #include "robot/pairs_protocol.h"
 #include "engine/candidates.h"
 #include "engine/corner.h"
@@ -73,16 +74,6 @@ struct Workload {
 Workload* g_work = nullptr;
 double g_match_median_us = -1, g_match_mean_us = -1;
 
-std::string resolveLog() {
-  namespace fs = std::filesystem;
-  const char* env = std::getenv("SELFLOC_LOG");
-  const std::string name = env && *env ? env : "../shared/datasets/intel-corrected.log.gz";
-  fs::path p(name);
-  if (p.is_absolute()) return p.lexically_normal().string();
-  const fs::path from_root = (fs::path(SELFLOC_SOURCE_DIR) / p).lexically_normal();
-  if (fs::exists(from_root) || !fs::exists(p)) return from_root.string();
-  return fs::absolute(p).lexically_normal().string();
-}
 
 
 
@@ -234,7 +225,7 @@ int main(int argc, char** argv) {
   std::printf("thread counts: %s\n", thread_list.c_str());
   std::printf("oneTBB: %s\n", tbb_version.c_str());
 
-  const std::string path = resolveLog();
+  const std::string path = resolveBenchLog();
   if (!std::filesystem::exists(path)) {
     std::fprintf(stderr, "evaluation_bench: error: log not found: %s (set SELFLOC_LOG)\n", path.c_str());
     return 2;

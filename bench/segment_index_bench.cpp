@@ -55,6 +55,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench_log.h"
 #include "engine/candidates.h"
 #include "engine/corner.h"
 #include "engine/evaluation.h"
@@ -211,16 +212,6 @@ const MatchTestOptions kTest = MatcherOptions{}.test;
 const double kMaxDistance = std::max(MatcherOptions{}.test.max_distance,
                                      MatcherOptions{}.refine.test.max_distance);
 
-std::string resolveLog() {
-  namespace fs = std::filesystem;
-  const char* env = std::getenv("SELFLOC_LOG");
-  const std::string name = env && *env ? env : "../shared/datasets/intel-corrected.log.gz";
-  fs::path p(name);
-  if (p.is_absolute()) return p.lexically_normal().string();
-  const fs::path from_root = (fs::path(SELFLOC_SOURCE_DIR) / p).lexically_normal();
-  if (fs::exists(from_root) || !fs::exists(p)) return from_root.string();
-  return fs::absolute(p).lexically_normal().string();
-}
 
 std::unique_ptr<Workload> prepare(const std::string& path) {
   auto w = std::make_unique<Workload>();
@@ -414,7 +405,7 @@ int main(int argc, char** argv) {
                   "%.2f m, radius %.3f m\n",
                   way.name.c_str(), FLANN_VERSION_, way.leaf, way.spacing, way.radius);
 
-  const std::string path = resolveLog();
+  const std::string path = resolveBenchLog();
   if (!std::filesystem::exists(path)) {
     std::fprintf(stderr, "segment_index_bench: error: log not found: %s (set SELFLOC_LOG)\n", path.c_str());
     return 2;

@@ -2,6 +2,8 @@
 // "selfloc: error: ..." and exit code 1, never a crash), --skip-bad-lines, and each command's outputs.
 // Skipped when the binary was not built (SELFLOC_UNIT_TESTS_ONLY builds have no `selfloc`).
 #include <gtest/gtest.h>
+
+#include "temp_dir.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -70,26 +72,11 @@ std::string goodLog(std::size_t scans) {
   return t;
 }
 
-class Cli : public ::testing::Test {
+class Cli : public selfloc::testing::TempDirTest {
  protected:
   void SetUp() override {
     if (!fs::exists(kBinary)) GTEST_SKIP() << kBinary << " not built";
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("selfloc_cli_" + std::to_string(::getpid()) + "_" + info->test_suite_name() + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!dir_.empty()) fs::remove_all(dir_);
-  }
-
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  std::string write(const std::string& name, const std::string& content) const {
-    std::ofstream out(path(name), std::ios::binary);
-    out << content;
-    return path(name);
+    TempDirTest::SetUp();
   }
 
   // Runs `selfloc ARGS` (ARGS already shell-quoted where needed), stdout and stderr captured apart.
@@ -132,7 +119,6 @@ class Cli : public ::testing::Test {
 
   static bool haveOffice() { return fs::exists(kOfficeLog); }
 
-  fs::path dir_;
 };
 
 #define SKIP_WITHOUT_OFFICE() \

@@ -1,5 +1,6 @@
 // Trajectories and their evaluation (protocol P3 of ../shared/BENCHMARK.md): TUM files, the SE(2)
 // alignment, ATE, RPE, association by stamp, the reference trajectory of a log, and `selfloc evaluate`.
+#include "temp_dir.h"
 #include "robot/trajectory.h"
 
 #include <gtest/gtest.h>
@@ -48,27 +49,7 @@ std::string quote(const std::string& s) {
 
 double angleDiff(double a, double b) { return std::abs(wrapAngle(a - b)); }
 
-// A temporary directory per test.
-class TempDir : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("selfloc_traj_" + std::to_string(::getpid()) + "_" + info->test_suite_name() + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!dir_.empty()) fs::remove_all(dir_);
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  std::string write(const std::string& name, const std::string& content) const {
-    std::ofstream out(path(name), std::ios::binary);
-    out << content;
-    return path(name);
-  }
-  fs::path dir_;
-};
+using TempDir = selfloc::testing::TempDirTest;
 
 // A wandering trajectory: n poses, steps of about `step` metres, stamps 0.5 s apart from `t0`.
 Trajectory wander(std::size_t n, unsigned seed, double step = 0.2, double t0 = 100.0) {
