@@ -39,3 +39,11 @@ if(SELFLOC_FLANN_INCLUDE_DIR AND TARGET PkgConfig::SELFLOC_LZ4)
 else()
   message(STATUS "segment_index_bench not built: FLANN headers (libflann-dev) or liblz4 not found")
 endif()
+
+# Protocol P4 for the voting localizer (paper section 2.4): the hypothesis Gaussian summation and a whole
+# localize() at 1, 2, ... threads on protocol P2's queries of a real log (SELFLOC_LOG, default intel),
+# speed-up against 1 thread and identical surfaces and poses at every thread count.
+add_executable(localizer_bench localizer_bench.cpp)
+target_link_libraries(localizer_bench PRIVATE selfloc::robot benchmark::benchmark)
+target_compile_definitions(localizer_bench PRIVATE SELFLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(benchmarks localizer_bench)

@@ -3,13 +3,19 @@
 add_library(selfloc_engine
   corner.cpp
   free_space.cpp
+  likelihood_field.cpp
   candidates.cpp
   evaluation.cpp
   matcher.cpp
   point_refinement.cpp
+  point_map.cpp
   pose_graph.cpp
   refinement.cpp
+  segment_map.cpp
   vote_grid.cpp
+  occupancy_grid.cpp
+  vectorize.cpp
+  voting_localizer.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

@@ -24,6 +24,8 @@ void VoteGridOptions::validate() const {
   auto fail = [](const std::string& what) { throw InvalidArgument("vote grid: " + what); };
   if (!std::isfinite(resolution) || resolution <= 0.0)
     fail("resolution must be a positive number of metres, got " + std::to_string(resolution));
+  if (!std::isfinite(hit_margin) || hit_margin < 0.0)
+    fail("hit_margin must be >= 0 metres, got " + std::to_string(hit_margin));
   if (free_vote <= 0) fail("free_vote must be positive, got " + std::to_string(free_vote));
   if (occupied_vote <= 0) fail("occupied_vote must be positive, got " + std::to_string(occupied_vote));
   if (min_vote < -32767 || max_vote > 32767)
@@ -191,9 +193,13 @@ void VoteGrid::addRay(const Vec2& origin, const Vec2& end, bool hit) {
   if (!finite(origin) || !finite(end)) throw InvalidArgument("vote grid: ray with a non-finite end point");
   const CellIndex c0 = worldToCell(origin), c1 = worldToCell(end);
   reserve({std::min(c0.x, c1.x), std::min(c0.y, c1.y)}, {std::max(c0.x, c1.x), std::max(c0.y, c1.y)});
+  const double stop = hit && options_.hit_margin > 0 ? (end - origin).norm() - options_.hit_margin : 1e300;
+  const Vec2 dir = (end - origin).normalized();
   traverse(origin, end, [&](long cx, long cy, bool last) {
-    if (!last)
-      applyVote(storageIndex(cx, cy), cx, cy, options_.free_vote);
+    if (!last) {
+      if (stop > 1e299 || (cellCenter({cx, cy}) - origin).dot(dir) < stop)
+        applyVote(storageIndex(cx, cy), cx, cy, options_.free_vote);
+    }
     else if (hit)
       applyVote(storageIndex(cx, cy), cx, cy, -options_.occupied_vote);
   });
@@ -237,11 +243,15 @@ void VoteGrid::addScan(const Pose2& sensor, double angle_min, double angle_incre
   // Each sighting as (storage index << 1) | (free ? 1 : 0): after sorting, the first entry of an index
   // is a hit when any ray of the scan ended in that cell.
   std::vector<std::uint64_t> seen;
-  for (const Ray& ray : rays)
+  for (const Ray& ray : rays) {
+    const double stop = ray.hit && options_.hit_margin > 0 ? (ray.end - o).norm() - options_.hit_margin : 1e300;
+    const Vec2 dir = (ray.end - o).normalized();
     traverse(o, ray.end, [&](long cx, long cy, bool last) {
       if (last && !ray.hit) return;
+      if (!last && stop < 1e299 && (cellCenter({cx, cy}) - o).dot(dir) >= stop) return;
       seen.push_back((static_cast<std::uint64_t>(storageIndex(cx, cy)) << 1) | (last ? 0u : 1u));
     });
+  }
   std::sort(seen.begin(), seen.end());
   const auto w = static_cast<std::uint64_t>(store_w_);
   for (std::size_t i = 0; i < seen.size(); ++i) {

@@ -41,6 +41,11 @@ struct VoteGridOptions {
   int occupied_vote = 3;        // subtracted from a cell each time a ray ends in it; > 0
   int min_vote = -100;          // votes are clamped to [min_vote, max_vote]; min_vote <= 0 <= max_vote
   int max_vote = 100;
+  // A ray that hits casts no free vote on the cells within this of its end (metres): range noise of a
+  // few centimetres puts the hit one cell before or behind the wall's surface from scan to scan, and
+  // without the margin the scans whose ray ends one cell further vote the wall's own cells free. On the
+  // Radish logs at 5 cm, walls came out as broken dotted lines (mostly unknown) without it.
+  double hit_margin = 0.1;
   int free_threshold = 2;       // Free when vote >= free_threshold
   int occupied_threshold = -5;  // Obstacle when vote <= occupied_threshold; otherwise Unknown
   // Throws InvalidArgument unless resolution is finite and positive, both votes are positive,
@@ -62,7 +67,8 @@ class VoteGrid {
 
   // One ray from `origin` to `end` (world metres). The cells the segment crosses are found by exact
   // grid traversal (Amanatides & Woo 1987; a 4-connected path, ties at a cell corner step in x first).
-  // Every cell strictly before the end cell gets the free vote; the end cell gets the occupied vote when
+  // Every cell strictly before the end cell gets the free vote (with a hit, those whose centres lie
+  // hit_margin or less short of the end excepted); the end cell gets the occupied vote when
   // `hit`, nothing otherwise (a ray without a return: pass end = origin + free range * direction).
   // Grows the grid as needed. Throws InvalidArgument on non-finite points or when the grid would
   // exceed kMaxCells.

@@ -2,6 +2,7 @@
 add_library(selfloc_robot
   atomic_file.cpp
   cli_args.cpp
+  format.cpp
   json_writer.cpp
   svg.cpp
   map_io.cpp
@@ -9,7 +10,9 @@ add_library(selfloc_robot
   integration_outputs.cpp
   odometry.cpp
   pairs_protocol.cpp
+  segment_map_io.cpp
   progress.cpp
+  relocalize_protocol.cpp
   trajectory.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)

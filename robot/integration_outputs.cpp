@@ -1,11 +1,15 @@
 #include "robot/integration_outputs.h"
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 
 #include "engine/error.h"
 #include "robot/atomic_file.h"
 #include "robot/json_writer.h"
 #include "robot/map_io.h"
+#include "robot/segment_map_io.h"
 #include "robot/svg.h"
 
 namespace selfloc {
@@ -18,6 +22,13 @@ VoteGrid buildVoteGrid(const std::vector<PartialMap>& maps, const std::vector<Po
     grid.addScan(poses[k] * f.sensor, f.angle_min, f.angle_increment, f.range);
   }
   return grid;
+}
+
+std::vector<Segment> worldSegments(const std::vector<PartialMap>& maps, const std::vector<Pose2>& poses) {
+  std::vector<Segment> world;
+  for (std::size_t k = 0; k < poses.size(); ++k)
+    for (const Segment& s : maps[k].segments) world.push_back(s.transformed(poses[k]));
+  return world;
 }
 
 IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult& result, bool odometry,
@@ -58,12 +69,17 @@ std::string reportJson(const IntegrationReport& r) {
       .field("loop_edges", r.loops);
   if (r.errors) writeErrorFields(w, *r.errors);
   if (r.map_free_iou) w.field("map_free_iou", *r.map_free_iou);
+  if (r.map_raw_segments) w.field("map_raw_segments", *r.map_raw_segments);
+  if (r.map_segments) w.field("map_segments", *r.map_segments);
+  if (r.map_merge_seconds) w.field("map_merge_seconds", *r.map_merge_seconds);
   w.endObject();
   return w.str();
 }
 
 std::string writeIntegrationOutputs(const laser::CarmenLog& log, const IntegrationResult& result,
-                                    const IntegrationReport& report, const std::string& dir) {
+                                    const IntegrationReport& report, const std::string& dir,
+                                    const SegmentMergeOptions& merge) {
+  merge.validate();  // before any file is written
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw IoError("cannot create " + dir + ": " + ec.message());
@@ -79,19 +95,52 @@ std::string writeIntegrationOutputs(const laser::CarmenLog& log, const Integrati
   const std::string png = (d / "map.png").string();
   writeMapPng(grid, result.poses, png);
 
-  SvgPicture svg;
-  for (std::size_t k = 0; k < result.poses.size(); ++k) {
-    std::vector<Segment> world;
-    for (const Segment& s : result.maps[k].segments) world.push_back(s.transformed(result.poses[k]));
-    svg.segments(world, "#2c3e50", 0.03);
+  const std::vector<Segment> raw = worldSegments(result.maps, result.poses);
+  const auto t0 = std::chrono::steady_clock::now();
+  const SegmentMergeResult map = mergeSegmentsWithSupport(raw, merge);
+  const double merge_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  IntegrationReport full = report;
+  full.map_raw_segments = raw.size();
+  full.map_segments = map.segments.size();
+  full.map_merge_seconds = merge_seconds;
+
+  const std::string segments_txt = (d / "segments.txt").string();
+  if (!map.segments.empty()) {
+    char options[160];
+    std::snprintf(options, sizeof options,
+                  "merge: max_angle %.2f deg, max_distance %.3f m, max_gap %.3f m, min_support %zu", radToDeg(merge.max_angle), merge.max_distance, merge.max_gap, merge.min_support);
+    const std::string comment = std::to_string(map.segments.size()) + " segments merged from " +
+                                std::to_string(raw.size()) + " raw segments of " +
+                                std::to_string(result.poses.size()) + " scans of " + report.dataset +
+                                ", at the estimated poses\n" + options;
+    writeSegmentMap(segments_txt, map.segments, comment);
+  } else {
+    // No map to write; a segments.txt left by an earlier run would pass for this run's.
+    std::filesystem::remove(segments_txt, ec);
   }
+
+  // The merged map, not every scan's segments: one line per wall reads better and keeps the file
+  // small (intel: about ten thousand raw segments).
+  SvgPicture svg;
+  svg.segments(map.segments, "#2c3e50", 0.04);
   std::vector<Segment> path;
   for (std::size_t k = 1; k < result.poses.size(); ++k)
     path.push_back({result.poses[k - 1].translation(), result.poses[k].translation()});
   svg.segments(path, "#2471a3", 0.05);
+  {
+    // Above the top-left of what is drawn (the poses include the first one, at the origin).
+    double xmin = 0, ymax = 0;
+    for (const Pose2& p : result.poses) xmin = std::min(xmin, p.x), ymax = std::max(ymax, p.y);
+    for (const Segment& s : map.segments)
+      xmin = std::min({xmin, s.a.x(), s.b.x()}), ymax = std::max({ymax, s.a.y(), s.b.y()});
+    char caption[160];
+    std::snprintf(caption, sizeof caption, "%zu merged segments from %zu raw segments (%zu scans)",
+                  map.segments.size(), raw.size(), result.poses.size());
+    svg.text({xmin, ymax + 0.4}, caption);
+  }
   writeFileAtomically((d / "segments.svg").string(), svg.str(20.0));
 
-  writeFileAtomically((d / "report.json").string(), reportJson(report));
+  writeFileAtomically((d / "report.json").string(), reportJson(full));
   return png;
 }
 

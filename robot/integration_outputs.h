@@ -1,10 +1,14 @@
 #pragma once
 // What `selfloc integrate` writes into its output folder: trajectory.tum (TUM), map.yaml + map.pgm
-// (ROS map_server), map.png (the grid with the trajectory), segments.svg and report.json. Each file is
-// written to a temporary name and renamed.
+// (ROS map_server), map.png (the grid with the trajectory), segments.txt (the global segment map:
+// every scan's segments at its estimated pose, merged where they overlap, engine/segment_map.h, in the
+// format of robot/segment_map_io.h), segments.svg (those merged segments and the trajectory, with the
+// raw and merged counts) and report.json. Each file is written to a temporary name and renamed.
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "engine/segment_map.h"
 #include "engine/vote_grid.h"
 #include "robot/integration.h"
 #include "robot/trajectory.h"
@@ -14,6 +18,9 @@ namespace selfloc {
 // The vote grid of section 2.3 built from every scan's free space at the given world poses.
 VoteGrid buildVoteGrid(const std::vector<PartialMap>& maps, const std::vector<Pose2>& poses,
                        const VoteGridOptions& options = {});
+
+// Every scan's segments placed at its world pose, scan after scan: the input of the segment map.
+std::vector<Segment> worldSegments(const std::vector<PartialMap>& maps, const std::vector<Pose2>& poses);
 
 struct IntegrationReport {
   std::string dataset;
@@ -27,14 +34,24 @@ struct IntegrationReport {
   // Free-cell IoU of the grid at the (ATE-aligned) estimated poses against the grid at the
   // reference poses, when the log has them.
   std::optional<double> map_free_iou;
+  // The segment map: raw segments in, merged segments out (report.json's map_raw_segments and
+  // map_segments) and the time the merge took. Filled by writeIntegrationOutputs, which builds the map,
+  // not by reportOf.
+  std::optional<std::size_t> map_raw_segments;
+  std::optional<std::size_t> map_segments;
+  std::optional<double> map_merge_seconds;
 };
 
 IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult& result,
                            bool odometry, bool has_reference);
 std::string reportJson(const IntegrationReport& report);
 
-// Writes every output into `dir` (created if missing); returns the path of map.png.
+// Writes every output into `dir` (created if missing); returns the path of map.png. report.json is
+// `report` with the segment map's fields filled in. When the merged map is empty (no scan has a
+// segment, or `merge.min_support` dropped them all) segments.txt is not written, and one left by an
+// earlier run is removed. Throws InvalidArgument for bad `merge` options before writing anything.
 std::string writeIntegrationOutputs(const laser::CarmenLog& log, const IntegrationResult& result,
-                                    const IntegrationReport& report, const std::string& dir);
+                                    const IntegrationReport& report, const std::string& dir,
+                                    const SegmentMergeOptions& merge = {});
 
 }  // namespace selfloc

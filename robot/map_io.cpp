@@ -7,8 +7,13 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include "engine/error.h"
 #include "robot/atomic_file.h"
@@ -247,6 +252,431 @@ void writeMapPng(const VoteGrid& grid, const std::vector<Pose2>& trajectory, con
     canvas.square(e[0], e[1], marker, kEndColour);
   }
   writeFileAtomically(path, encodePng(W, H, canvas.pixels()));
+}
+
+}  // namespace selfloc
+
+
+// ---- Reading map_server maps ------------------------------------------------------------------------
+
+namespace selfloc {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The YAML of a map_server map is a flat mapping of scalars and one sequence (origin). This reads
+// exactly that subset of YAML: "key: value" lines whose values are plain, single- or double-quoted, or
+// flow sequences "[a, b, c]"; block sequences ("key:" then indented "- a" lines); '#' comments; "---"
+// and "..." document markers. Anything else is a ParseError naming the line, never a guess.
+struct YamlValue {
+  std::string scalar;
+  std::vector<std::string> items;
+  bool is_sequence = false;
+  std::size_t line = 0;
+};
+
+struct MapYaml {
+  std::string file;
+  std::map<std::string, YamlValue> values;
+
+  const YamlValue* find(const std::string& key) const {
+    const auto it = values.find(key);
+    return it == values.end() ? nullptr : &it->second;
+  }
+  const YamlValue& require(const std::string& key) const {
+    const YamlValue* v = find(key);
+    if (!v) throw ParseError(file, 0, "missing key '" + key + "'");
+    return *v;
+  }
+  std::string scalar(const std::string& key) const {
+    const YamlValue& v = require(key);
+    if (v.is_sequence)
+      throw ParseError(file, v.line, key + (v.items.empty() ? ": empty value" : ": expected a single value, got a sequence"));
+    return v.scalar;
+  }
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
+    throw ParseError(file, require(key).line, key + ": " + message);
+  }
+};
+
+// A map YAML is a few hundred bytes; anything over this is not one (and is not read into memory).
+constexpr std::size_t kMaxYamlBytes = std::size_t{1} << 20;
+
+bool isBlank(char c) { return c == ' ' || c == '\t'; }
+
+std::string trim(const std::string& s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && isBlank(s[b])) ++b;
+  while (e > b && isBlank(s[e - 1])) --e;
+  return s.substr(b, e - b);
+}
+
+// Checks what could keep a file from being read, as a ParseError for the whole file (line 0).
+void checkReadable(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw ParseError(path, 0, "cannot open the " + what + ": no such file");
+  if (fs::is_directory(st)) throw ParseError(path, 0, "cannot read the " + what + ": it is a directory");
+}
+
+std::string readYamlText(const std::string& path) {
+  checkReadable(path, "map YAML");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParseError(path, 0, "cannot open the map YAML");
+  std::string data(kMaxYamlBytes + 1, '\0');
+  in.read(data.data(), static_cast<std::streamsize>(data.size()));
+  if (in.bad()) throw ParseError(path, 0, "cannot read the map YAML");
+  data.resize(static_cast<std::size_t>(in.gcount()));
+  if (data.size() > kMaxYamlBytes)
+    throw ParseError(path, 0, "larger than " + std::to_string(kMaxYamlBytes) + " bytes: not a map_server YAML");
+  return data;
+}
+
+// The value text after "key:" or "-", without its comment; a quoted scalar is unquoted. Returns an
+// error message, empty on success.
+std::string parseScalar(const std::string& raw, std::string& out) {
+  const std::string s = trim(raw);
+  out.clear();
+  if (s.empty() || (s[0] != '"' && s[0] != '\'')) {
+    std::size_t cut = s.size();  // a comment starts at a '#' that opens the value or follows a blank
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s[i] == '#' && (i == 0 || isBlank(s[i - 1]))) {
+        cut = i;
+        break;
+      }
+    out = trim(s.substr(0, cut));
+    return {};
+  }
+  const char q = s[0];
+  std::size_t i = 1;
+  for (; i < s.size(); ++i) {
+    if (q == '"' && s[i] == '\\' && i + 1 < s.size()) {
+      out += s[++i];  // \" and \\, what writeMapServer writes
+    } else if (s[i] == q) {
+      if (q == '\'' && i + 1 < s.size() && s[i + 1] == '\'') {
+        out += '\'';  // '' is a quote inside a single-quoted scalar
+        ++i;
+      } else {
+        break;
+      }
+    } else {
+      out += s[i];
+    }
+  }
+  if (i >= s.size()) return "unterminated quoted string";
+  const std::string rest = trim(s.substr(i + 1));
+  if (!rest.empty() && rest[0] != '#') return "unexpected text after the quoted string: '" + rest + "'";
+  return {};
+}
+
+MapYaml parseMapYaml(const std::string& file, std::string text) {
+  MapYaml y;
+  y.file = file;
+  if (text.empty()) throw ParseError(file, 0, "empty file: not a map_server YAML");
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // a UTF-8 byte order mark
+  std::string block_key;  // the last "key:" with nothing after it: "- item" lines may follow
+  std::size_t line_no = 0, pos = 0;
+  while (pos < text.size()) {
+    const std::size_t eol = std::min(text.find('\n', pos), text.size());
+    std::string line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    for (const char c : line)
+      if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+        throw ParseError(file, line_no, "binary data: not a map_server YAML");
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    if (t == "---" || t == "...") {
+      block_key.clear();
+      continue;
+    }
+    if (isBlank(line[0])) {
+      if (block_key.empty() || t[0] != '-' || (t.size() > 1 && !isBlank(t[1])))
+        throw ParseError(file, line_no, "unexpected indented line (only \"- item\" lines under an empty \"key:\" are read)");
+      std::string item;
+      if (const std::string e = parseScalar(t.substr(1), item); !e.empty()) throw ParseError(file, line_no, block_key + ": " + e);
+      if (item.empty()) throw ParseError(file, line_no, block_key + ": empty item in the sequence");
+      y.values[block_key].items.push_back(item);
+      continue;
+    }
+    block_key.clear();
+    const std::size_t colon = line.find(':');
+    const std::string key = colon == std::string::npos ? std::string() : trim(line.substr(0, colon));
+    if (key.empty() || (colon + 1 < line.size() && !isBlank(line[colon + 1])) ||
+        key.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
+      throw ParseError(file, line_no, "expected 'key: value', got '" + t + "'");
+    if (const YamlValue* dup = y.find(key))
+      throw ParseError(file, line_no, "duplicate key '" + key + "' (first on line " + std::to_string(dup->line) + ")");
+    YamlValue v;
+    v.line = line_no;
+    const std::string raw = trim(line.substr(colon + 1));
+    if (!raw.empty() && raw[0] == '[') {
+      const std::size_t close = raw.find(']');
+      if (close == std::string::npos) throw ParseError(file, line_no, key + ": unterminated '[' sequence");
+      const std::string rest = trim(raw.substr(close + 1));
+      if (!rest.empty() && rest[0] != '#') throw ParseError(file, line_no, key + ": unexpected text after ']'");
+      v.is_sequence = true;
+      const std::string inner = raw.substr(1, close - 1);
+      for (std::size_t from = 0; !trim(inner).empty();) {
+        const std::size_t comma = std::min(inner.find(',', from), inner.size());
+        std::string item;
+        if (const std::string e = parseScalar(inner.substr(from, comma - from), item); !e.empty())
+          throw ParseError(file, line_no, key + ": " + e);
+        if (item.empty()) throw ParseError(file, line_no, key + ": empty item in the sequence");
+        v.items.push_back(item);
+        if (comma == inner.size()) break;
+        from = comma + 1;
+      }
+    } else if (!raw.empty() && raw[0] == '{') {
+      throw ParseError(file, line_no, key + ": a nested mapping is not a map_server value");
+    } else {
+      if (const std::string e = parseScalar(raw, v.scalar); !e.empty()) throw ParseError(file, line_no, key + ": " + e);
+      if (v.scalar.empty() && (raw.empty() || raw[0] == '#')) {
+        v.is_sequence = true;  // "key:" alone opens a block sequence (or is an empty value)
+        block_key = key;
+      }
+    }
+    y.values.emplace(key, std::move(v));
+  }
+  return y;
+}
+
+// A YAML number: decimal or exponent notation with an optional sign; finite.
+bool parseNumber(const std::string& s, double& out) {
+  const char* b = s.data();
+  const char* e = s.data() + s.size();
+  if (b != e && *b == '+') ++b;
+  if (b == e) return false;
+  const auto r = std::from_chars(b, e, out);
+  return r.ec == std::errc() && r.ptr == e && std::isfinite(out);
+}
+
+double yamlNumber(const MapYaml& y, const std::string& key) {
+  const std::string s = y.scalar(key);
+  double v = 0.0;
+  if (!parseNumber(s, v)) y.fail(key, "'" + s + "' is not a number");
+  return v;
+}
+
+double yamlFraction(const MapYaml& y, const std::string& key) {
+  const double v = yamlNumber(y, key);
+  if (v < 0.0 || v > 1.0) y.fail(key, number(v) + " is outside [0, 1]");
+  return v;
+}
+
+// ---- PGM ------------------------------------------------------------------------------------------
+
+// Netpbm PGM, read from a stream without loading more than the header and the raster it announces.
+class PgmReader {
+ public:
+  explicit PgmReader(const std::string& file) : file_(file), in_(file, std::ios::binary) {
+    if (!in_) throw ParseError(file_, 0, "cannot open the map image");
+  }
+
+  // Magic, width, height, maxval. Leaves the stream at the first sample.
+  void readHeader() {
+    const int p = get(), k = get();
+    if (p == EOF) throw ParseError(file_, 0, "empty file: not a PGM image");
+    if (p != 'P' || (k != '2' && k != '5')) {
+      if (p == 'P' && k >= '1' && k <= '7')
+        fail("a Netpbm 'P" + std::string(1, static_cast<char>(k)) + "' image, not a PGM (only P2 and P5 are read)");
+      fail("not a PGM image (it does not start with P2 or P5)");
+    }
+    binary_ = k == '5';
+    if (!isWhite(peek()) && peek() != '#') fail("not a PGM image (no whitespace after the magic number)");
+    width_ = headerNumber("width");
+    height_ = headerNumber("height");
+    maxval_ = headerNumber("maxval");
+    if (width_ == 0 || height_ == 0)
+      fail("width and height must be positive, got " + std::to_string(width_) + " x " + std::to_string(height_));
+    if (static_cast<double>(width_) * static_cast<double>(height_) > static_cast<double>(VoteGrid::kMaxCells))
+      fail(std::to_string(width_) + " x " + std::to_string(height_) + " pixels is more than 2^28 cells");
+    if (maxval_ < 1 || maxval_ > 65535) fail("maxval " + std::to_string(maxval_) + " is outside 1 .. 65535");
+    // One whitespace character ends the header of a binary PGM; the raster follows.
+    if (binary_ && !isWhite(get())) fail("no whitespace after maxval");
+    // Refuse a raster the file cannot hold before anyone allocates room for it: a binary sample takes
+    // bytesPerSample() bytes, a plain one at least a digit and a separator.
+    std::error_code ec;
+    const std::uintmax_t size = fs::file_size(file_, ec);
+    const std::streamoff here = in_.tellg();
+    const std::uint64_t n = width_ * height_;
+    if (!ec && here >= 0 && size >= static_cast<std::uintmax_t>(here)) {
+      const std::uintmax_t left = size - static_cast<std::uintmax_t>(here);
+      if (binary_ && left < n * bytesPerSample())
+        truncated(std::to_string(left) + " of " + std::to_string(n * bytesPerSample()) + " bytes");
+      if (!binary_ && left + 1 < 2 * n) truncated("the file is too short for " + std::to_string(n) + " samples");
+    }
+  }
+
+  long width() const { return static_cast<long>(width_); }
+  long height() const { return static_cast<long>(height_); }
+  unsigned maxval() const { return static_cast<unsigned>(maxval_); }
+  std::uint64_t bytesPerSample() const { return maxval_ > 255 ? 2 : 1; }
+
+  // Calls f(sample) for every sample in file order (row 0 first, the top row of the map).
+  template <class F>
+  void readSamples(F&& f) {
+    const std::uint64_t n = width_ * height_;
+    if (binary_) {
+      const std::size_t row_bytes = static_cast<std::size_t>(width_ * bytesPerSample());
+      std::vector<unsigned char> row(row_bytes);
+      for (std::uint64_t r = 0; r < height_; ++r) {
+        in_.read(reinterpret_cast<char*>(row.data()), static_cast<std::streamsize>(row_bytes));
+        if (static_cast<std::size_t>(in_.gcount()) != row_bytes)
+          truncated(std::to_string(r * row_bytes + static_cast<std::uint64_t>(in_.gcount())) + " of " +
+                    std::to_string(n * bytesPerSample()) + " bytes");
+        for (std::uint64_t c = 0; c < width_; ++c) {
+          const unsigned v = bytesPerSample() == 1 ? row[c] : (unsigned{row[2 * c]} << 8) | row[2 * c + 1];  // big-endian
+          check(v, r * width_ + c);
+          f(v);
+        }
+      }
+    } else {
+      for (std::uint64_t i = 0; i < n; ++i) {
+        skipWhiteAndComments();
+        if (peek() == EOF) truncated(std::to_string(i) + " of " + std::to_string(n) + " samples");
+        if (!isDigit(peek()))
+          fail("pixel " + std::to_string(i) + ": expected a decimal sample, got '" + printable(peek()) + "'", line_);
+        const std::uint64_t v = digits("sample");
+        check(v, i);
+        f(static_cast<unsigned>(v));
+      }
+    }
+  }
+
+ private:
+  int get() {
+    const int c = in_.get();
+    if (c == '\n') ++line_;
+    return c == std::char_traits<char>::eof() ? EOF : c;
+  }
+  int peek() {
+    const int c = in_.peek();
+    return c == std::char_traits<char>::eof() ? EOF : c;
+  }
+  static bool isWhite(int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
+  static bool isDigit(int c) { return c >= '0' && c <= '9'; }
+  static std::string printable(int c) {
+    if (c >= 0x20 && c < 0x7f) return std::string(1, static_cast<char>(c));
+    std::array<char, 8> buf{};
+    std::snprintf(buf.data(), buf.size(), "\\x%02x", static_cast<unsigned>(c) & 0xffu);
+    return buf.data();
+  }
+  void skipWhiteAndComments() {
+    for (;;) {
+      const int c = peek();
+      if (isWhite(c)) {
+        get();
+      } else if (c == '#') {
+        while (peek() != EOF && peek() != '\n') get();
+      } else {
+        return;
+      }
+    }
+  }
+  // Decimal digits; stops at the first non-digit. Values past 2^40 are absurd for every field.
+  std::uint64_t digits(const std::string& what) {
+    std::uint64_t v = 0;
+    while (isDigit(peek())) {
+      v = v * 10 + static_cast<std::uint64_t>(get() - '0');
+      if (v > (std::uint64_t{1} << 40)) fail(what + " is absurdly large");
+    }
+    return v;
+  }
+  std::uint64_t headerNumber(const std::string& what) {
+    skipWhiteAndComments();
+    if (peek() == EOF) fail("truncated header: no " + what);
+    if (!isDigit(peek())) fail("expected the " + what + " (a decimal number), got '" + printable(peek()) + "'");
+    const std::uint64_t v = digits(what);
+    if (!isWhite(peek()) && peek() != '#' && peek() != EOF)
+      fail("expected whitespace after the " + what + ", got '" + printable(peek()) + "'");
+    return v;
+  }
+  void check(std::uint64_t v, std::uint64_t i) {
+    if (v > maxval_)
+      fail("sample " + std::to_string(v) + " at row " + std::to_string(i / width_) + ", column " +
+               std::to_string(i % width_) + " is above maxval " + std::to_string(maxval_),
+           binary_ ? 0 : line_);
+  }
+  [[noreturn]] void truncated(const std::string& detail) { fail("truncated pixel data: " + detail, 0); }
+  [[noreturn]] void fail(const std::string& message) { fail(message, line_); }
+  [[noreturn]] void fail(const std::string& message, std::size_t line) { throw ParseError(file_, line, message); }
+
+  std::string file_;
+  std::ifstream in_;
+  std::size_t line_ = 1;  // of the header (and of a plain PGM's samples)
+  bool binary_ = false;
+  std::uint64_t width_ = 0, height_ = 0, maxval_ = 0;
+};
+
+}  // namespace
+
+OccupancyGrid readMapServer(const std::string& yaml_path) {
+  const MapYaml y = parseMapYaml(yaml_path, readYamlText(yaml_path));
+
+  const std::string image = y.scalar("image");
+  if (image.empty()) y.fail("image", "empty image file name");
+  OccupancyGrid grid;
+  grid.resolution = yamlNumber(y, "resolution");
+  if (grid.resolution <= 0.0) y.fail("resolution", number(grid.resolution) + " is not a positive number of metres");
+  const YamlValue& origin = y.require("origin");
+  if (!origin.is_sequence || origin.items.size() != 3) y.fail("origin", "expected [x, y, yaw]");
+  double o[3];
+  for (int i = 0; i < 3; ++i)
+    if (!parseNumber(origin.items[static_cast<std::size_t>(i)], o[i]))
+      y.fail("origin", "'" + origin.items[static_cast<std::size_t>(i)] + "' is not a number");
+  // A yaw rotates the whole grid about its origin; OccupancyGrid cells are axis-aligned.
+  if (std::abs(o[2]) > 1e-9)
+    y.fail("origin", "yaw " + number(o[2]) + " is not supported: only maps aligned with the world axes (yaw 0) are read");
+  grid.origin = {o[0], o[1]};
+
+  const std::string negate_text = y.scalar("negate");
+  bool negate = false;
+  if (negate_text == "1" || negate_text == "true" || negate_text == "True" || negate_text == "TRUE")
+    negate = true;
+  else if (!(negate_text == "0" || negate_text == "false" || negate_text == "False" || negate_text == "FALSE"))
+    y.fail("negate", "'" + negate_text + "' is not 0, 1, true or false");
+  const double occupied_thresh = yamlFraction(y, "occupied_thresh");
+  const double free_thresh = yamlFraction(y, "free_thresh");
+  if (y.find("mode")) {
+    const std::string mode = y.scalar("mode");
+    if (mode == "raw") y.fail("mode", "raw is not supported (its pixels are occupancy values, not shades)");
+    if (mode != "trinary" && mode != "scale") y.fail("mode", "'" + mode + "' is not trinary, scale or raw");
+  }
+
+  fs::path image_path(image);
+  if (image_path.is_relative()) image_path = fs::path(yaml_path).parent_path() / image_path;
+  const std::string pgm = image_path.string();
+  {
+    std::error_code ec;
+    const fs::file_status st = fs::status(image_path, ec);
+    if (ec || !fs::exists(st)) y.fail("image", "'" + image + "': no such file (looked for " + pgm + ")");
+    if (fs::is_directory(st)) y.fail("image", "'" + image + "' is a directory (" + pgm + ")");
+  }
+  PgmReader r(pgm);
+  r.readHeader();
+
+  // Each possible sample's state, as map_server classifies it.
+  std::vector<CellState> state_of(r.maxval() + 1);
+  for (unsigned v = 0; v <= r.maxval(); ++v) {
+    // Computed as map_server does, so that a shade exactly at a threshold falls the same way.
+    const double p = static_cast<double>(negate ? v : r.maxval() - v) / r.maxval();
+    state_of[v] = p > occupied_thresh ? CellState::Obstacle : p < free_thresh ? CellState::Free : CellState::Unknown;
+  }
+  grid.width = r.width();
+  grid.height = r.height();
+  grid.cells.resize(static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height));
+  std::size_t i = 0;
+  r.readSamples([&](unsigned v) {
+    // File order is top row first; the grid's row 0 is the bottom.
+    const std::size_t row = static_cast<std::size_t>(grid.height) - 1 - i / static_cast<std::size_t>(grid.width);
+    const std::size_t col = i % static_cast<std::size_t>(grid.width);
+    grid.cells[row * static_cast<std::size_t>(grid.width) + col] = state_of[v];
+    ++i;
+  });
+  return grid;
 }
 
 }  // namespace selfloc

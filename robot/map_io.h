@@ -1,10 +1,12 @@
 #pragma once
 // Map outputs of a vote grid: the ROS map_server pair (YAML + PGM, loadable by nav2 and ROS 1) and a
-// PNG picture with the robot's trajectory drawn over it. Every file is written to PATH.tmp and renamed
+// PNG picture with the robot's trajectory drawn over it; and the map_server pair read back as an
+// occupancy grid (any map_server map, not only ours). Every file is written to PATH.tmp and renamed
 // (writeFileAtomically), so an interrupted run never leaves a half-written map.
 #include <string>
 #include <vector>
 
+#include "engine/occupancy_grid.h"
 #include "engine/pose2.h"
 #include "engine/vote_grid.h"
 
@@ -27,6 +29,24 @@ namespace selfloc {
 // An empty grid is written as one unknown cell at the origin. The PGM is written before the YAML, so
 // a YAML never names a missing image. Throws IoError when a file cannot be written.
 void writeMapServer(const VoteGrid& grid, const std::string& yaml_path, const std::string& pgm_path);
+
+// Reads a ROS map_server map: the YAML at `yaml_path` and the PGM image it names (relative to the
+// YAML's directory unless absolute). What the YAML must hold, as map_server requires it:
+//   image, resolution (> 0), origin [x, y, yaw] (yaw must be 0: a rotated map is refused),
+//   negate (0 / 1 / true / false), occupied_thresh and free_thresh (in [0, 1]);
+// and may hold mode (trinary, the default, or scale; raw is refused). Other keys are ignored, as
+// map_server ignores them. The image must be a PGM: P5 (binary, 8- or 16-bit samples) or P2 (ASCII),
+// with '#' comments in the header and maxval 1 .. 65535. Each pixel is classified as map_server
+// does: p = (maxval - value) / maxval (value / maxval when negate), Obstacle when p > occupied_thresh,
+// Free when p < free_thresh, Unknown otherwise. In scale mode map_server gives the pixels in between
+// an occupancy from 1 to 99; a three-state grid has no such value, so they are Unknown too, and the
+// two modes read the same (a PGM has no alpha channel, the other difference). PGM row 0 is the top
+// (largest y): it becomes the grid's last row, and the origin is the lower-left corner of the bottom
+// row's first pixel. Reads back exactly what writeMapServer writes.
+// Throws ParseError for every bad input: naming the YAML and the line for a bad or missing value
+// (line 0 for a missing key or a file that cannot be read), the image file for a bad image (not a PGM,
+// width or height 0 or over 2^28 cells, bad maxval, a sample above maxval, truncated pixel data).
+OccupancyGrid readMapServer(const std::string& yaml_path);
 
 // Writes an RGB PNG of the grid, `scale` pixels per cell side (1 .. 64): free cells light, obstacles
 // dark, unknown grey; the trajectory (world poses) as a blue polyline over it, its start marked by a

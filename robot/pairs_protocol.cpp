@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdarg>
 #include <cstring>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include <random>
 
 #include "engine/error.h"
+#include "robot/format.h"
 #include "robot/json_writer.h"
 #ifdef SELFLOC_HAVE_PCL_ICP
 #include "sensors/laser/pcl_icp.h"
@@ -214,24 +214,6 @@ std::string pairsJson(const PairsReport& r) {
   w.endArray().endObject();
   return w.str();
 }
-
-namespace {
-
-// printf into a std::string of whatever length the result needs (a fixed buffer cut the table short
-// for long dataset or method names).
-__attribute__((format(printf, 1, 2))) std::string formatString(const char* format, ...) {
-  std::va_list args, copy;
-  va_start(args, format);
-  va_copy(copy, args);
-  const int n = std::vsnprintf(nullptr, 0, format, copy);
-  va_end(copy);
-  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
-  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, format, args);
-  va_end(args);
-  return out;
-}
-
-}  // namespace
 
 std::string pairsTable(const PairsReport& r) {
   const auto& s = r.summary;

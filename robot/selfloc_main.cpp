@@ -14,8 +14,14 @@
 #include "robot/cli_args.h"
 #include "robot/integration_outputs.h"
 #include "robot/json_writer.h"
+#include "robot/map_io.h"
 #include "robot/pairs_protocol.h"
 #include "robot/progress.h"
+#include "robot/relocalize_protocol.h"
+#include "robot/segment_map_io.h"
+#include "engine/occupancy_grid.h"
+#include "engine/vectorize.h"
+#include "engine/voting_localizer.h"
 #include "robot/svg.h"
 #include "robot/trajectory.h"
 #include "sensors/laser/carmen_log.h"
@@ -190,6 +196,146 @@ int runPairsCommand(const Args& a) {
   return 0;
 }
 
+// ---- localize ----
+const CommandSpec kLocalizeSpec{
+    "localize", "MAP LOG I",
+    "Localizes scan I of a log in a complete map with no prior, by hypothesis voting (paper\n"
+    "section 2.4).",
+    {"MAP", "LOG", "I"},
+    {{"with", "J,K,..", "more scans of the log placed around scan I (by their odometry, or --place)", ""},
+     {"place", "odom|reference", "how the --with scans are placed relative to scan I", "odom"},
+     kThreads,
+     {"svg", "FILE", "draw the map and the partial map at the pose found (SVG)", ""},
+     {"json", "FILE", "also write the result as JSON", ""},
+     kSkipBad},
+    "MAP is a ROS map_server YAML (its PGM is vectorized into wall segments, free side on the left)\n"
+    "or a segment map (`# selfloc segment map v1`, e.g. segments.txt of `selfloc integrate`).\n"
+    "Prints the pose of scan I's robot in the map frame, the score (fraction of the partial map's\n"
+    "length lying on the map's walls), the runner-up (the best distinct answer) and the confidence\n"
+    "1 - runner_up / score: near 0 when two places explain the scan equally (a symmetric room)."};
+
+std::vector<Segment> readMapSegments(const std::string& path) {
+  const std::string ext = path.size() >= 5 ? path.substr(path.size() - 5) : "";
+  if (ext == ".yaml" || (path.size() >= 4 && path.substr(path.size() - 4) == ".yml"))
+    return vectorizeGrid(readMapServer(path));
+  return readSegmentMap(path);
+}
+
+int runLocalize(const Args& a) {
+  const auto t_map = std::chrono::steady_clock::now();
+  std::vector<Segment> map = readMapSegments(a.positional(0));
+  if (map.empty()) throw InvalidArgument(a.positional(0) + ": the map has no wall segment to match against");
+  LocalizerOptions lo;
+  lo.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
+  const VotingLocalizer localizer(map, lo);
+  const double map_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_map).count();
+  const auto log = readLog(a, a.positional(1));
+  const std::size_t i = scanIndex(log, a.positional(2), "I");
+  const std::string place = a.get("place");
+  if (place != "odom" && place != "reference") throw InvalidArgument("--place must be odom or reference");
+  const auto t0 = std::chrono::steady_clock::now();
+  PartialMap partial = laser::extractPartialMap(log.scans[i].scan);
+  for (const std::string& j_text : cli::splitList(a.get("with"), ',')) {
+    const std::size_t j = scanIndex(log, j_text, "--with");
+    const Pose2 T_ij = place == "odom" ? relativePose(log.scans[i].odom, log.scans[j].odom)
+                                       : relativePose(log.scans[i].pose, log.scans[j].pose);
+    for (const Segment& s : laser::extractPartialMap(log.scans[j].scan).segments) partial.segments.push_back(s.transformed(T_ij));
+  }
+  if (partial.segments.empty())
+    throw InvalidArgument("scan " + std::to_string(i) + " of " + log.path + " has no segment to localize");
+  const LocalizationResult r = localizer.localize(partial);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!r.found) {
+    std::printf("not found: no corner of the partial map (%zu segments, %zu corners) matches one of the map\n",
+                partial.segments.size(), r.partial_corners);
+  } else {
+    std::printf("pose        x=%.4f m  y=%.4f m  theta=%.3f deg (scan %zu's robot in the map frame)\n", r.pose.x,
+                r.pose.y, radToDeg(r.pose.theta), i);
+    std::printf("score       %.3f (fraction of the partial map on the map's walls)\n", r.score);
+    std::printf("runner-up   x=%.4f m  y=%.4f m  theta=%.3f deg  score %.3f\n", r.runner_up.x, r.runner_up.y,
+                radToDeg(r.runner_up.theta), r.runner_up_score);
+    std::printf("confidence  %.3f\n", r.confidence);
+  }
+  std::printf("work        %zu partial corners, %zu hypotheses, %zu local maxima, %zu refined\n", r.partial_corners,
+              r.hypotheses, r.maxima, r.candidates);
+  std::printf("time        %.2f ms (segment extraction included), %d thread(s); map: %zu segments, %zu corners, %.2f s\n",
+              ms, localizer.threads(), localizer.mapSegments().size(), localizer.mapCorners().size(), map_s);
+  std::printf("log pose    x=%.4f m  y=%.4f m  theta=%.3f deg (the pose on the log line, in the log's frame)\n",
+              log.scans[i].pose.x, log.scans[i].pose.y, radToDeg(log.scans[i].pose.theta));
+  if (const auto path = a.maybe("svg")) {
+    SvgPicture pic;
+    pic.segments(map, "#555555", 0.04);
+    std::vector<Segment> moved;
+    for (const auto& s : partial.segments) moved.push_back(s.transformed(r.pose));
+    pic.segments(moved, "#c0392b", 0.06);
+    pic.pose(r.pose, "#c0392b");
+    writeFileAtomically(*path, pic.str());
+    std::printf("wrote %s (grey: map, red: scan %zu at the pose found)\n", path->c_str(), i);
+  }
+  if (const auto path = a.maybe("json")) {
+    JsonWriter w;
+    w.beginObject()
+        .field("found", r.found)
+        .field("x", r.pose.x)
+        .field("y", r.pose.y)
+        .field("theta", r.pose.theta)
+        .field("score", r.score)
+        .field("runner_up_x", r.runner_up.x)
+        .field("runner_up_y", r.runner_up.y)
+        .field("runner_up_theta", r.runner_up.theta)
+        .field("runner_up_score", r.runner_up_score)
+        .field("confidence", r.confidence)
+        .field("hypotheses", r.hypotheses)
+        .field("ms", ms)
+        .field("threads", localizer.threads())
+        .endObject();
+    writeFileAtomically(*path, w.str());
+    std::printf("wrote %s\n", path->c_str());
+  }
+  return 0;
+}
+
+// ---- relocalize ----
+const CommandSpec kRelocalizeSpec{
+    "relocalize", "LOG",
+    "Protocol P2 (relocalize) of BENCHMARK.md: localizes scans in the map of the log's even scans\n"
+    "with no prior, by hypothesis voting (paper section 2.4).",
+    {"LOG"},
+    {{"scans", "1|3", "scans per query: scan i alone, or scans i, i-2, i-4 placed by reference", "1"},
+     {"map", "segments|grid", "complete map: the even scans' segments merged, or vectorized from their vote grid", "segments"},
+     kThreads,
+     {"json", "FILE", "also write the figures (and every query) as JSON", ""},
+     {"limit", "N", "only the first N queries (0: all)", "0"},
+     kSkipBad},
+    "The complete map is every even scan's segments at its reference pose, merged where they\n"
+    "overlap; queries are the scans i with i mod 10 = 1. A query is correct when it is found\n"
+    "within 0.20 m and 3 deg of its reference pose. Times include the segment extraction of the\n"
+    "query's scans; building the map is reported apart."};
+
+int runRelocalizeCommand(const Args& a) {
+  const auto log = readLog(a, a.positional(0));
+  RelocalizeOptions o;
+  o.map = parseMapSource(a.get("map"));
+  o.scans_per_query = static_cast<std::size_t>(intOption(a, "scans", 1, 3));
+  if (o.scans_per_query == 2) throw InvalidArgument("--scans must be 1 or 3");
+  o.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
+  o.limit = static_cast<std::size_t>(intOption(a, "limit", 0, std::numeric_limits<long>::max()));
+  std::unique_ptr<ProgressBar> progress;
+  const RelocalizeReport r = runRelocalize(log, o, [&](std::size_t done, std::size_t total) {
+    if (!progress) progress = std::make_unique<ProgressBar>("queries", total);
+    progress->update(done);
+  });
+  progress.reset();
+  std::cout << relocalizeTable(r);
+  std::printf("map: %zu segments (%s; %zu raw), %zu corners, built in %.2f s\n", r.map_segments,
+              r.map.c_str(), r.map_raw_segments, r.map_corners, r.map_seconds);
+  if (const auto path = a.maybe("json")) {
+    writeFileAtomically(*path, relocalizeJson(r));
+    std::printf("wrote %s\n", path->c_str());
+  }
+  return 0;
+}
+
 // ---- simulate ----
 const CommandSpec kSimulateSpec{
     "simulate", "PLAN OUT_LOG",
@@ -315,6 +461,8 @@ const Command kCommands[] = {
     {&kMatchSpec, runMatch},
     {&kSegmentsSpec, runSegments},
     {&kPairsSpec, runPairsCommand},
+    {&kLocalizeSpec, runLocalize},
+    {&kRelocalizeSpec, runRelocalizeCommand},
     {&kSimulateSpec, runSimulate},
     {&kIntegrateSpec, runIntegrate},
     {&kEvaluateSpec, runEvaluate},

@@ -85,6 +85,7 @@ TEST(VoteGridTraversal, KnownRayVisitsExactlyItsCells) {
 
 TEST(VoteGridTraversal, AxisAlignedAndSingleCellRays) {
   VoteGridOptions o;
+  o.hit_margin = 0;  // the traversal itself (the margin has its own test)
   o.resolution = 0.1;
   VoteGrid g(o);
   g.addRay({0.05, 0.05}, {-0.25, 0.05}, true);  // leftwards along a row: cells 0, -1, -2 free, -3 hit
@@ -108,6 +109,7 @@ TEST(VoteGridTraversal, RandomRaysAreExactGridTraversals) {
   std::uniform_real_distribution<double> U(-3.0, 3.0);
   for (int trial = 0; trial < 300; ++trial) {
     VoteGridOptions o;
+    o.hit_margin = 0;
     o.resolution = 0.05 + 0.1 * (trial % 3);
     VoteGrid g(o);
     const Vec2 a(U(rng), U(rng)), b(U(rng), U(rng));
@@ -133,6 +135,7 @@ TEST(VoteGridTraversal, RandomRaysAreExactGridTraversals) {
 
 TEST(VoteGrid, FreeAndOccupiedVotesAccumulateAndSaturate) {
   VoteGridOptions o;
+  o.hit_margin = 0;
   o.min_vote = -10;
   o.max_vote = 5;
   VoteGrid g(o);
@@ -167,6 +170,31 @@ TEST(VoteGrid, FreeAndOccupiedVotesAccumulateAndSaturate) {
 
 // A wall 2 m ahead: its cells are hit by ~3 rays per scan but voted once per scan, so one scan leaves
 // them unknown and the second makes them obstacles; the space before it turns free.
+// A hit casts no free vote within hit_margin of its end, so a ray that ends one cell behind the
+// wall's surface (range noise) does not vote the surface cell free; a miss is free to its end.
+TEST(VoteGrid, HitMarginSparesTheCellsBeforeAHit) {
+  VoteGridOptions o;  // 5 cm cells, hit_margin 0.1 m
+  VoteGrid g(o);
+  const Vec2 a(0.025, 0.025), b(1.025, 0.025);  // cells 0..19 before the end, 20 hit
+  g.addRay(a, b, true);
+  EXPECT_EQ(g.vote(20, 0), -3);
+  EXPECT_EQ(g.vote(17, 0), 1);        // 0.85 m from the origin: 0.15 m short of the end
+  EXPECT_FALSE(g.observed(18, 0));    // 0.10 m short: inside the margin
+  EXPECT_FALSE(g.observed(19, 0));
+  VoteGrid miss(o);
+  miss.addRay(a, b, false);
+  EXPECT_EQ(miss.vote(19, 0), 1);
+  EXPECT_FALSE(miss.observed(20, 0));
+  // The same through addScan: one ray along +x of 1.0 m.
+  VoteGrid s(o);
+  s.addScan(Pose2(0.025, 0.025, 0), 0.0, 0.01, std::vector<float>{1.0f});
+  EXPECT_EQ(s.vote(20, 0), -3);
+  EXPECT_EQ(s.vote(17, 0), 1);
+  EXPECT_FALSE(s.observed(19, 0));
+  o.hit_margin = -0.1;
+  EXPECT_THROW(o.validate(), InvalidArgument);
+}
+
 TEST(VoteGrid, WallBecomesAnObstacleAfterAFewScans) {
   const Pose2 sensor(0.0, 0.0, 0.0);
   const double amin = -kPi / 4, inc = degToRad(0.5);

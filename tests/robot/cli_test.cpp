@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -127,7 +128,7 @@ class Cli : public selfloc::testing::TempDirTest {
 // ---------------------------------------------------------------------------------------------------
 // Help and usage
 
-const std::vector<std::string> kCommands = {"match", "segments", "pairs", "simulate"};
+const std::vector<std::string> kCommands = {"match", "segments", "pairs", "simulate", "localize", "relocalize"};
 
 TEST_F(Cli, TopLevelHelpExitsZeroAndListsCommands) {
   for (const std::string flag : {"--help", "-h", "help"}) {
@@ -534,6 +535,63 @@ TEST_F(Cli, SimulateWritesALogThatPairsReads) {
   const Result seg = run("segments " + quote(gz) + " 3");
   EXPECT_EQ(seg.exit_code, 0) << seg.err;
   EXPECT_NE(seg.out.find("scan 3: 181 rays"), std::string::npos) << seg.out;
+}
+
+TEST_F(Cli, RelocalizeRunsP2AndWritesJson) {
+  SKIP_WITHOUT_OFFICE();
+  const std::string json = path("p2.json");
+  const Result r = run("relocalize " + quote(kOfficeLog) + " --limit 6 --scans 3 --threads 2 --json " + quote(json));
+  SCOPED_TRACE(r.command);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| office.log | segments | 3 | 2 | 6 | "), std::string::npos) << r.out;
+  const std::string doc = readFile(json);
+  std::vector<std::string> keys;
+  EXPECT_EQ(jsonError(doc, &keys), "") << doc.substr(0, 200);
+  for (const char* k : {"dataset", "queries", "scans_per_query", "correct_rate", "median_trans_err_m",
+                        "median_rot_err_deg", "mean_ms", "median_ms", "map_cells"})
+    EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << k;
+  EXPECT_FALSE(fs::exists(json + ".tmp"));
+  expectError("relocalize " + quote(kOfficeLog) + " --scans 2", "--scans must be 1 or 3");
+  expectError("relocalize " + quote(kOfficeLog) + " --map pgm", "unknown map source 'pgm'");
+}
+
+TEST_F(Cli, LocalizeInASegmentMapAndInAMapServerMap) {
+  SKIP_WITHOUT_OFFICE();
+  const std::string out = path("office");
+  const Result i = run("integrate " + quote(kOfficeLog) + " --out " + quote(out));
+  ASSERT_EQ(i.exit_code, 0) << i.err;
+  for (const std::string map : {out + "/segments.txt", out + "/map.yaml"}) {
+    const std::string json = path("loc.json"), svg = path("loc.svg");
+    const Result r = run("localize " + quote(map) + " " + quote(kOfficeLog) + " 41 --with 39,37 --json " +
+                         quote(json) + " --svg " + quote(svg));
+    SCOPED_TRACE(r.command);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const char* label : {"pose        x=", "score       ", "runner-up   x=", "confidence  ", "time        "})
+      EXPECT_TRUE(hasLineStartingWith(r.out, label)) << "no line '" << label << "' in:\n" << r.out;
+    EXPECT_EQ(jsonError(readFile(json)), "");
+    EXPECT_EQ(readFile(svg).rfind("<?xml", 0), 0u);
+  }
+}
+
+TEST_F(Cli, LocalizeBadMapsAreClearErrors) {
+  SKIP_WITHOUT_OFFICE();
+  const std::string log = quote(kOfficeLog);
+  expectError("localize " + quote(path("missing.txt")) + " " + log + " 3", "missing.txt");
+  const std::string garbage = path("garbage.txt");
+  std::ofstream(garbage, std::ios::binary) << std::string("\x7f\x45\x4c\x46\x02\x01\x00\xff", 8);
+  expectError("localize " + quote(garbage) + " " + log + " 3", "garbage.txt:");
+  const std::string yaml = path("bad.yaml");
+  std::ofstream(yaml) << "image: map.pgm\nresolution: 0.05\n";  // no origin
+  expectError("localize " + quote(yaml) + " " + log + " 3", "origin");
+  const std::string pgm_yaml = path("trunc.yaml");
+  std::ofstream(pgm_yaml) << "image: trunc.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                             "occupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  std::ofstream(path("trunc.pgm"), std::ios::binary) << "P5\n100 100\n255\n" << std::string(50, '\0');
+  expectError("localize " + quote(pgm_yaml) + " " + log + " 3", "trunc.pgm");
+  // Parallel walls never meet: a map with no corner.
+  const std::string corridor = path("corridor.txt");
+  std::ofstream(corridor) << "# selfloc segment map v1\n0 0 10 0\n10 2 0 2\n";
+  expectError("localize " + quote(corridor) + " " + log + " 3", "no corner");
 }
 
 }  // namespace

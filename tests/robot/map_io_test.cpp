@@ -56,6 +56,7 @@ VoteGrid sampleGrid() {
   VoteGridOptions o;
   o.free_threshold = 1;
   o.occupied_threshold = -3;
+  o.hit_margin = 0;  // the picture below is of exact traversals
   VoteGrid g(o);
   g.addRay({-0.075, -0.125}, {0.125, -0.125}, true);
   g.addRay({-0.075, -0.125}, {-0.075, 0.075}, false);

@@ -1,0 +1,77 @@
+// Protocol P2 on the real Radish logs in ../shared/datasets: localize scans in the map of the even
+// scans with no prior. The floors sit a little under what was measured (README, 2026-12-12); the
+// pipeline is deterministic, so only a regression can cross them.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "robot/relocalize_protocol.h"
+
+namespace selfloc {
+namespace {
+
+std::string datasetPath(const std::string& name) {
+  return std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
+}
+
+struct Floor {
+  const char* dataset;
+  std::size_t scans_per_query;
+  double min_correct_rate;  // measured: see each row
+};
+
+class P2Floors : public ::testing::TestWithParam<Floor> {};
+
+TEST_P(P2Floors, CorrectRateAboveFloor) {
+  const Floor f = GetParam();
+  const std::string path = datasetPath(f.dataset);
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
+  const laser::CarmenLog log = laser::readCarmenLog(path);
+  RelocalizeOptions o;
+  o.scans_per_query = f.scans_per_query;
+  const RelocalizeReport r = runRelocalize(log, o);
+  RecordProperty("correct_rate", std::to_string(r.summary.correct_rate));
+  EXPECT_GT(r.summary.queries, 40u);
+  EXPECT_GE(r.summary.correct_rate, f.min_correct_rate) << f.dataset << " scans " << f.scans_per_query;
+  EXPECT_LT(r.summary.median_trans_err_m, 0.06);
+  // The confidence means something: wrong answers are less sure than right ones on average.
+  double conf_right = 0, conf_wrong = 0;
+  std::size_t right = 0, wrong = 0;
+  for (const auto& q : r.outcomes) (q.correct ? (conf_right += q.confidence, ++right) : (conf_wrong += q.confidence, ++wrong));
+  if (right > 0 && wrong > 0) {
+    EXPECT_GT(conf_right / right, conf_wrong / wrong);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Radish, P2Floors,
+    ::testing::Values(Floor{"intel", 1, 0.91},   // measured 93.4% (85 of 91)
+                      Floor{"intel", 3, 0.96},   // measured 98.9% (90 of 91)
+                      Floor{"aces", 1, 0.90},    // measured 93.2% (41 of 44)
+                      Floor{"aces", 3, 0.95}),   // measured 97.7% (43 of 44)
+    [](const auto& info) {
+      return std::string(info.param.dataset) + "_" + std::to_string(info.param.scans_per_query) + "scans";
+    });
+
+// Every parallel result equals the serial one, on real data too.
+TEST(P2Threads, TwoThreadsGiveTheSerialEstimates) {
+  const std::string path = datasetPath("aces");
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+  const laser::CarmenLog log = laser::readCarmenLog(path);
+  RelocalizeOptions o;
+  o.limit = 20;
+  o.threads = 1;
+  const RelocalizeReport a = runRelocalize(log, o);
+  o.threads = 2;
+  const RelocalizeReport b = runRelocalize(log, o);
+  ASSERT_EQ(a.outcomes.size(), b.outcomes.size());
+  for (std::size_t k = 0; k < a.outcomes.size(); ++k) {
+    EXPECT_EQ(a.outcomes[k].estimate.x, b.outcomes[k].estimate.x) << k;
+    EXPECT_EQ(a.outcomes[k].estimate.y, b.outcomes[k].estimate.y) << k;
+    EXPECT_EQ(a.outcomes[k].estimate.theta, b.outcomes[k].estimate.theta) << k;
+    EXPECT_EQ(a.outcomes[k].score, b.outcomes[k].score) << k;
+  }
+}
+
+}  // namespace
+}  // namespace selfloc
