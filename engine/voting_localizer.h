@@ -56,7 +56,7 @@ struct LocalizerOptions {
   std::size_t max_coarse_samples = 64;  // evenly thinned beyond this (0: keep all)
   // Screening before the coarse ranking: every start is first scored on this many samples, and only
   // those reaching `screen_fraction` of the best screened score are scored on all coarse samples.
-  std::size_t screen_samples = 8;
+  std::size_t screen_samples = 8;  // 0: no screening
   double screen_fraction = 0.5;
   double fine_step = 0.05;
   std::size_t refine_top = 20;

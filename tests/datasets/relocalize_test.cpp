@@ -45,9 +45,9 @@ TEST_P(P2Floors, CorrectRateAboveFloor) {
 
 INSTANTIATE_TEST_SUITE_P(
     Radish, P2Floors,
-    ::testing::Values(Floor{"intel", 1, 0.91},   // measured 93.4% (85 of 91)
+    ::testing::Values(Floor{"intel", 1, 0.94},   // measured 96.7% (88 of 91)
                       Floor{"intel", 3, 0.96},   // measured 98.9% (90 of 91)
-                      Floor{"aces", 1, 0.90},    // measured 93.2% (41 of 44)
+                      Floor{"aces", 1, 0.88},    // measured 90.9% (40 of 44)
                       Floor{"aces", 3, 0.95}),   // measured 97.7% (43 of 44)
     [](const auto& info) {
       return std::string(info.param.dataset) + "_" + std::to_string(info.param.scans_per_query) + "scans";

@@ -137,6 +137,22 @@ TEST(VotingLocalizer, IdenticalAtOneAndTwoThreads) {
   }
 }
 
+// The screening (a few samples first, all of them only for starts near the best) is a shortcut: it
+// must not change the answer.
+TEST(VotingLocalizer, ScreeningDoesNotChangeTheWinner) {
+  LocalizerOptions fast, full;
+  full.screen_samples = 0;  // every start scored on every coarse sample
+  const VotingLocalizer a(floorMap(), fast), b(floorMap(), full);
+  for (const Pose2& truth : {Pose2(1.5, 1.2, 0.4), Pose2(5.0, 3.5, -2.5), Pose2(6.8, 2.6, 1.9)}) {
+    const auto part = viewFrom(truth, {0, 1, 2, 3, 4, 5, 6, 7, 12, 13});
+    const auto ra = a.localize(part), rb = b.localize(part);
+    EXPECT_EQ(ra.pose.x, rb.pose.x);
+    EXPECT_EQ(ra.pose.y, rb.pose.y);
+    EXPECT_EQ(ra.pose.theta, rb.pose.theta);
+    EXPECT_LT(poseError(truth, ra.pose).trans, 1e-6);
+  }
+}
+
 TEST(VotingLocalizer, BadInputIsAClearError) {
   const VotingLocalizer loc(floorMap());
   EXPECT_THROW(loc.localize(PartialMap{}), InvalidArgument);
