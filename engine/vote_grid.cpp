@@ -193,11 +193,13 @@ void VoteGrid::addRay(const Vec2& origin, const Vec2& end, bool hit) {
   if (!finite(origin) || !finite(end)) throw InvalidArgument("vote grid: ray with a non-finite end point");
   const CellIndex c0 = worldToCell(origin), c1 = worldToCell(end);
   reserve({std::min(c0.x, c1.x), std::min(c0.y, c1.y)}, {std::max(c0.x, c1.x), std::max(c0.y, c1.y)});
-  const double stop = hit && options_.hit_margin > 0 ? (end - origin).norm() - options_.hit_margin : 1e300;
+  // A hit spares the cells within hit_margin before it (see VoteGridOptions::hit_margin).
+  const bool spare = hit && options_.hit_margin > 0;
+  const double stop = (end - origin).norm() - options_.hit_margin;
   const Vec2 dir = (end - origin).normalized();
   traverse(origin, end, [&](long cx, long cy, bool last) {
     if (!last) {
-      if (stop > 1e299 || (cellCenter({cx, cy}) - origin).dot(dir) < stop)
+      if (!spare || (cellCenter({cx, cy}) - origin).dot(dir) < stop)
         applyVote(storageIndex(cx, cy), cx, cy, options_.free_vote);
     }
     else if (hit)
@@ -244,11 +246,12 @@ void VoteGrid::addScan(const Pose2& sensor, double angle_min, double angle_incre
   // is a hit when any ray of the scan ended in that cell.
   std::vector<std::uint64_t> seen;
   for (const Ray& ray : rays) {
-    const double stop = ray.hit && options_.hit_margin > 0 ? (ray.end - o).norm() - options_.hit_margin : 1e300;
+    const bool spare = ray.hit && options_.hit_margin > 0;
+    const double stop = (ray.end - o).norm() - options_.hit_margin;
     const Vec2 dir = (ray.end - o).normalized();
     traverse(o, ray.end, [&](long cx, long cy, bool last) {
       if (last && !ray.hit) return;
-      if (!last && stop < 1e299 && (cellCenter({cx, cy}) - o).dot(dir) >= stop) return;
+      if (!last && spare && (cellCenter({cx, cy}) - o).dot(dir) >= stop) return;
       seen.push_back((static_cast<std::uint64_t>(storageIndex(cx, cy)) << 1) | (last ? 0u : 1u));
     });
   }

@@ -4,8 +4,11 @@
 // map: every pair of similar amplitude is a hypothesis of where the robot is, weighted by eq. 11. A
 // Gaussian as high as the weight is placed at each hypothesised position and all are summed on an
 // (x, y) array; each hypothesis climbs to its local maximum, the orientation comes from the hypotheses
-// that reached it, and every local maximum is then re-voted by the segment pairs it makes match (eq. 12).
-// The best wins; the runner-up's score says how sure the answer is.
+// that reached it, and every local maximum is then re-voted. The paper re-votes by the segment pairs a
+// maximum makes match (eq. 12); that vote is computed and reported here, but the decision is taken on
+// the map's likelihood field (how much of the partial map lies on walls facing the same way, less the
+// rays that see through a wall), which picked the right place more often on every shared log (README,
+// P2). The best wins; the runner-up's score says how sure the answer is.
 //
 // Parallel (oneTBB, the localizer's own task_arena): the summation over bands of rows, the climbing
 // over hypotheses and the re-vote over maxima. Each cell adds its hypotheses in hypothesis order and
@@ -123,7 +126,7 @@ struct LocalizationCandidate {
   double coarse = 0.0;        // likelihood-field score before refinement (coarse samples)
   double likelihood = 0.0;    // after refinement, fine samples, per metre of partial map
   double conflict = 0.0;      // fraction of the partial map's rays that pass through a map wall
-  double score = 0.0;      // height + segment_vote: the vote "increased" by the matching pairs
+  double score = 0.0;      // likelihood - conflict_weight * conflict: what decides
   std::size_t pairs = 0;   // matching segment pairs
 };
 
