@@ -22,14 +22,24 @@ PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(ce
     raw[k] = f.sensor.apply(Vec2(f.range[k] * std::cos(a), f.range[k] * std::sin(a)));
   }
   auto ok = [&](std::size_t k) { return f.range[k] > 0; };
+  // Are rays i and j (in range) both valid and their points within `neighbour` of each other?
+  auto close = [&](std::size_t i, std::size_t j) {
+    return i < m && j < m && ok(i) && ok(j) && (raw[i] - raw[j]).norm() < neighbour;
+  };
   for (std::size_t k = 0; k < m; ++k) {
     if (!ok(k)) continue;
+    // The tangent from both neighbours; at the end of a run of points (the edge of a shadow, the end
+    // of the fan) from the two that continue the run on one side, since such a point lies on a line
+    // as much as any other. Without either, the point has no normal.
+    Vec2 t = Vec2::Zero();
+    if (k > 0 && close(k - 1, k) && close(k, k + 1))
+      t = raw[k + 1] - raw[k - 1];
+    else if (close(k, k + 1) && close(k + 1, k + 2))
+      t = raw[k + 2] - raw[k];
+    else if (k > 1 && close(k - 1, k) && close(k - 2, k - 1))
+      t = raw[k] - raw[k - 2];
     Vec2 n = Vec2::Zero();
-    if (k > 0 && k + 1 < m && ok(k - 1) && ok(k + 1) && (raw[k - 1] - raw[k]).norm() < neighbour &&
-        (raw[k + 1] - raw[k]).norm() < neighbour) {
-      const Vec2 t = raw[k + 1] - raw[k - 1];
-      if (t.norm() > 1e-6) n = Vec2(-t.y(), t.x()).normalized();
-    }
+    if (t.norm() > 1e-6) n = Vec2(-t.y(), t.x()).normalized();
     p_.push_back(raw[k]);
     n_.push_back(n);
   }
@@ -85,20 +95,40 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t used = 0;
+    double lever2 = 0.0;
     for (const Vec2& q2 : b.points()) {
       const Vec2 q = T.apply(q2);
       const long k = a.nearest(q, gate);
-      if (k < 0 || a.normal(k).isZero()) continue;
-      const Vec2& n = a.normal(k);
-      const double r = n.dot(q - a.points()[k]);
+      if (k < 0) continue;
+      ++used;
+      lever2 += q.squaredNorm();
       // Left perturbation, as in refineTransform: q -> R(dth) q + dt, dq/dth = perp(q).
-      const Eigen::Vector3d J(n.x(), n.y(), n.dot(Vec2(-q.y(), q.x())));
+      const Vec2 perp(-q.y(), q.x());
+      const Vec2& n = a.normal(k);
+      if (n.isZero()) {
+        // No line through the point (clutter: a chair leg, a door jamb; a wall sampled sparsely):
+        // matched point to point, it pins the pose in both directions. Along a corridor such points
+        // are the only ones that do. P1 with the noisy prior, correct % (2026-12-12): orebro 83.6 ->
+        // 87.9, aces 86.3 -> 88.8, intel 83.4 -> 85.3, freiburg-101 93.8 -> 95.2, fhw 91.0 -> 92.0,
+        // csail 90.3 -> 90.1. Keeping only the points that stand in front of their surroundings
+        // gave less (85.3, 85.9, 83.9 on the first three).
+        const Vec2 d = q - a.points()[k];
+        const Eigen::Vector3d Jx(1, 0, perp.x()), Jy(0, 1, perp.y());
+        H += Jx * Jx.transpose() + Jy * Jy.transpose();
+        g += Jx * d.x() + Jy * d.y();
+        continue;
+      }
+      const double r = n.dot(q - a.points()[k]);
+      const Eigen::Vector3d J(n.x(), n.y(), n.dot(perp));
       H += J * J.transpose();
       g += J * r;
-      ++used;
     }
     result.correspondences = used;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(H);
+    // Conditioning in common units: the rotation column scaled by the points' RMS lever arm, so that a
+    // few points fixing x along a 20 m corridor are not drowned by the rotation's metres-squared.
+    const double lever = used > 0 ? std::sqrt(lever2 / static_cast<double>(used)) : 1.0;
+    const Eigen::Vector3d scale(1.0, 1.0, 1.0 / std::max(lever, 1e-3));
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scale.asDiagonal() * H * scale.asDiagonal());
     if (used < 10 || eig.eigenvalues()(0) < 1e-3 * std::max(1.0, eig.eigenvalues()(2))) return result;
     const Eigen::Vector3d delta = -H.ldlt().solve(g);
     T = Pose2(delta(0), delta(1), delta(2)) * T;

@@ -1,6 +1,6 @@
 #pragma once
 // Point-to-line refinement on the raw returns behind two partial maps (their FreeSpace ranges are the
-// scan points). Segments drop clutter shorter than the extraction's minimum; in a corridor that clutter
+// scan points; point to point for a return with no line through it). Segments drop clutter shorter than the extraction's minimum; in a corridor that clutter
 // (door frames, pipes, furniture legs) is what fixes the position along the walls, so the final pose is
 // polished on every point, after the segment machinery has found the right basin.
 #include <cmath>

@@ -45,10 +45,10 @@ TEST_P(P1Floors, CorrectRateAboveFloor) {
 
 INSTANTIATE_TEST_SUITE_P(
     Radish, P1Floors,
-    ::testing::Values(Floor{"intel", PriorKind::None, 0.66, 0.05},   // measured 68.7%, 2.9 cm
-                      Floor{"aces", PriorKind::None, 0.62, 0.05},    // measured 64.2%, 3.4 cm
-                      Floor{"intel", PriorKind::Noisy, 0.81, 0.05},  // measured 83.4%, 3.2 cm
-                      Floor{"aces", PriorKind::Noisy, 0.84, 0.05}),  // measured 86.3%, 3.6 cm
+    ::testing::Values(Floor{"intel", PriorKind::None, 0.66, 0.05},   // measured 68.8%
+                      Floor{"aces", PriorKind::None, 0.62, 0.05},    // measured 64.5%
+                      Floor{"intel", PriorKind::Noisy, 0.83, 0.05},  // measured 85.3%
+                      Floor{"aces", PriorKind::Noisy, 0.86, 0.05}),  // measured 88.8%
     [](const auto& info) {
       return std::string(info.param.dataset) + "_" + priorKindName(info.param.prior);
     });

@@ -52,14 +52,39 @@ TEST(PointRefinement, RecoversTheTruthFromAPerturbedStart) {
   EXPECT_LT(pointInliers(a, b, Pose2(0.3, 0, 0) * truth, 0.05), pointInliers(a, b, r.T_1_2, 0.05));
 }
 
-TEST(PointRefinement, CorridorIsDegenerateAndKeepsTheStart) {
+// A bare corridor says nothing about the position along it: the refinement fixes the side and the
+// heading and leaves x where it started (the far, sparse samples matched point to point move it by
+// no more than their spacing), never to the truth 0.3 m away.
+TEST(PointRefinement, BareCorridorLeavesThePositionAlongIt) {
   const std::vector<Segment> corridor = {{{-20, 0}, {20, 0}}, {{20, 2}, {-20, 2}}};
   const PointSet a(castFreeSpace(corridor, Pose2(0, 1, 0)), 0.25, 0.4);
   const PointSet b(castFreeSpace(corridor, Pose2(1, 1, 0)), 0.25, 0.4);
-  const Pose2 start(0.7, 0.05, 0.0);
+  const Pose2 start(0.7, 0.05, 0.02);
   const PointRefineResult r = refineOnPoints(a, b, start);
-  EXPECT_FALSE(r.ok);
-  EXPECT_EQ(r.T_1_2.x, start.x);
+  if (r.ok) {
+    EXPECT_NEAR(r.T_1_2.x, start.x, 0.05);
+    EXPECT_NEAR(r.T_1_2.y, 0.0, 0.005);
+    EXPECT_NEAR(r.T_1_2.theta, 0.0, degToRad(0.1));
+  } else {
+    EXPECT_EQ(r.T_1_2.x, start.x);
+  }
+}
+
+// The same corridor with a few posts in it: their returns have no line through them, and they pull
+// the position along the walls towards the truth (the bare corridor above leaves it at the start).
+TEST(PointRefinement, IsolatedPointsPullTheCorridorPositionToTheTruth) {
+  std::vector<Segment> scene = {{{-20, 0}, {20, 0}}, {{20, 2}, {-20, 2}}};
+  for (double x : {1.5, 2.3, 3.3, 4.6}) scene.push_back({{x + 0.02, 0.4}, {x - 0.02, 0.4}});
+  const PointSet a(castFreeSpace(scene, Pose2(0, 1, 0)), 0.25, 0.4);
+  const PointSet b(castFreeSpace(scene, Pose2(1, 1, 0)), 0.25, 0.4);
+  std::size_t posts = 0;
+  for (std::size_t k = 0; k < b.size(); ++k) posts += b.normal(k).isZero() && b.points()[k].y() > -0.61 && b.points()[k].y() < -0.59;
+  EXPECT_GE(posts, 3u);  // the posts' returns, 0.6 m right of the robot
+  const Pose2 truth(1, 0, 0), start(0.85, 0.05, 0.01);
+  const PointRefineResult r = refineOnPoints(a, b, start);
+  ASSERT_TRUE(r.ok);
+  EXPECT_LT(poseError(truth, r.T_1_2).trans, 0.5 * poseError(truth, start).trans);
+  EXPECT_LT(poseError(truth, r.T_1_2).rot, degToRad(0.5));
 }
 
 TEST(PointRefinement, TooFewPointsKeepTheStart) {
