@@ -23,7 +23,7 @@ enum : std::uint8_t { kUnknown = 0, kFree = 1, kObstacle = 2 };
 
 class Raster {
  public:
-  Raster(const OccupancyGrid& g, bool fill_unknown_gaps) : stride_(g.width + 2) {
+  Raster(const OccupancyGrid& g, const VectorizeOptions& o) : stride_(g.width + 2) {
     s_.assign(static_cast<std::size_t>(stride_) * static_cast<std::size_t>(g.height + 2), kUnknown);
     for (long y = 0; y < g.height; ++y)
       for (long x = 0; x < g.width; ++x) {
@@ -35,18 +35,50 @@ class Raster {
     off_[1] = stride_;
     off_[2] = -1;
     off_[3] = -stride_;
-    if (!fill_unknown_gaps) return;
-    // Decided on the grid as given (kFilled is not free while deciding), so nothing spreads.
-    constexpr std::uint8_t kFilled = 3;
+    if (!o.close_obstacle_gaps && !o.fill_unknown_gaps && !o.fill_seams) return;
+    // Every rule is decided on the grid as given (the marks are neither free nor obstacle while
+    // deciding), so nothing spreads; a cell that two rules claim takes the first.
+    constexpr std::uint8_t kToFree = 3, kToObstacle = 4;
+    std::vector<std::uint8_t> near;  // obstacle within one cell (8-neighbourhood): the 3x3 dilation
+    if (o.close_obstacle_gaps) {
+      near.assign(s_.size(), 0);
+      for (long y = 0; y < g.height; ++y)
+        for (long x = 0; x < g.width; ++x) {
+          const long i = index(x, y);
+          bool any = false;
+          for (long dy = -1; dy <= 1 && !any; ++dy)
+            for (long dx = -1; dx <= 1 && !any; ++dx) any = obstacle(i + dy * stride_ + dx);
+          near[static_cast<std::size_t>(i)] = any;
+        }
+    }
     for (long y = 0; y < g.height; ++y)
       for (long x = 0; x < g.width; ++x) {
         const long i = index(x, y);
         if (s_[static_cast<std::size_t>(i)] != kUnknown) continue;
-        const int free_sides = free(i + 1) + free(i - 1) + free(i + stride_) + free(i - stride_);
-        if (free_sides >= 2) s_[static_cast<std::size_t>(i)] = kFilled;
+        if (o.close_obstacle_gaps) {  // the 3x3 closing: every cell of its 3x3 is near an obstacle
+          bool all = true;
+          for (long dy = -1; dy <= 1 && all; ++dy)
+            for (long dx = -1; dx <= 1 && all; ++dx) all = near[static_cast<std::size_t>(i + dy * stride_ + dx)];
+          if (all) {
+            s_[static_cast<std::size_t>(i)] = kToObstacle;
+            continue;
+          }
+        }
+        if (o.fill_unknown_gaps && free(i + 1) + free(i - 1) + free(i + stride_) + free(i - stride_) >= 2) {
+          s_[static_cast<std::size_t>(i)] = kToFree;
+          continue;
+        }
+        bool seam = false;
+        for (int side = 0; side < 2 && o.fill_seams && !seam; ++side) {
+          const long d = offset(side);  // east-west, then north-south
+          seam = (obstacle(i + d) && free(i - d)) || (obstacle(i - d) && free(i + d));
+        }
+        if (seam) s_[static_cast<std::size_t>(i)] = kToFree;
       }
-    for (std::uint8_t& c : s_)
-      if (c == kFilled) c = kFree;
+    for (std::uint8_t& c : s_) {
+      if (c == kToFree) c = kFree;
+      if (c == kToObstacle) c = kObstacle;
+    }
   }
   long index(long x, long y) const { return (y + 1) * stride_ + (x + 1); }
   long cellX(long i) const { return i % stride_ - 1; }
@@ -411,7 +443,7 @@ std::vector<Segment> vectorizeGrid(const OccupancyGrid& grid, const VectorizeOpt
   std::vector<Segment> out;
   if (grid.empty()) return out;
 
-  const Raster r(grid, options.fill_unknown_gaps);
+  const Raster r(grid, options);
   std::vector<std::uint8_t> visited(r.size(), 0);  // a bit per side
   auto seen = [&](std::int64_t f) { return (visited[static_cast<std::size_t>(f >> 2)] >> (f & 3)) & 1; };
   std::vector<std::int64_t> faces;

@@ -10,6 +10,8 @@
 // unknown cells give nothing: nobody saw that side of them (but see fill_unknown_gaps below for the
 // single unvoted cells a vote grid leaves in front of slanted walls).
 //
+// Before tracing, single unknown cells are filled in (fill_unknown_gaps, close_obstacle_gaps,
+// fill_seams below): the gaps a vote grid leaves in and in front of walls it saw in few scans.
 // Method (a split-and-merge along traced contours; chosen over region growing on PCA directions
 // because a traced contour keeps the order of the surface, so corners, bumps and the two faces of a
 // thin wall separate by themselves, and every step is (near) linear in the faces):
@@ -38,13 +40,18 @@
 // Accuracy on rendered rooms (tests/engine/vectorize_test.cpp): directions within 2 degrees and ends
 // within 1.5 cells of the true walls at any angle, with specks, holes and bumps; aligned walls exact.
 // On the map `selfloc integrate` builds from data/office.log (403 x 243 cells): 59 segments, 98% of
-// their length within 7.5 cm of the floor plan's walls, in 0.3 ms. The segments sit a median 4.9 cm
-// (one cell) on the free side of the true walls there: range noise makes the cell in front of a wall
-// an obstacle too, so that is where the grid's obstacle/free boundary is.
+// their length within 7.5 cm of the floor plan's walls, in 0.3 ms (measured before the vote grid's
+// surface links and the fills below; on the grid of that log at its reference poses they give 58
+// segments instead of 64, 99.9% of their length within 7.5 cm of the plan either way). The segments
+// sit a median 4.9 cm (one cell) on the free side of the true walls there: range noise makes the cell
+// in front of a wall an obstacle too, so that is where the grid's obstacle/free boundary is (on P2's
+// map of aces and intel: 3.2 and 3.8 cm in front of the merged segment map's walls).
 // Cost: linear in the cells plus O(f log f) in the faces f of a map. Measured on one core of the
-// project's machine (AMD EPYC, Release, other builds running): 3.1 ms for a 40 m x 40 m grid at 5 cm
-// (640k cells, an office of 100 rooms with doors, slanted cabinets and noise, 1,467 segments); 70-90 ms
-// for the worst case tried, 640k cells of 50% salt-and-pepper noise.
+// project's machine (AMD EPYC, Release, other builds running): 4.3 ms for a 40 m x 40 m grid at 5 cm
+// (640k cells, an office of 100 rooms with doors, slanted cabinets and noise, 1,162 segments, 1,439 m;
+// 3.2 ms and 1,467 segments of 1,354 m before the closing and the seams, when the noise's unknown cells
+// cut the walls); 70-90 ms for the worst case tried, 640k cells of 50% salt-and-pepper noise (measured
+// before the fills).
 #include <numbers>
 #include <vector>
 
@@ -78,6 +85,21 @@ struct VectorizeOptions {
   // wall's surface into pieces shorter than min_length. On the simulated office log it recovers the
   // 5 m slanted wall as one segment instead of two short ones.
   bool fill_unknown_gaps = true;
+  // Count an Unknown cell as Obstacle when every cell of its 3x3 neighbourhood has an Obstacle cell in
+  // ITS 3x3 neighbourhood: the morphological closing of the obstacles by a 3x3 square, applied to
+  // Unknown cells only (Free cells are never changed). It joins obstacle lines across gaps of one or
+  // two unknown cells (a wall of a vote grid seen in few scans) so that their surface is one chain, and
+  // changes no wall that has none. Decided on the grid as given, first of the three fills (a cell it
+  // makes an obstacle is not filled free).
+  bool close_obstacle_gaps = true;
+  // Count an Unknown cell as Free when it has an Obstacle on one side and a Free cell on the opposite
+  // side (decided on the grid as given). A vote grid leaves such a seam of single unvoted cells
+  // between the free space and a wall where the hit margin (VoteGridOptions::hit_margin) kept every
+  // ray that ends on the wall from voting the cell in front of it; without this the wall's surface
+  // touches no free cell there and its chain breaks. On the P2 map of aces (protocol P2's vote grid)
+  // the closing and the seams together raise the part of the merged segment map's walls that the
+  // vectorized segments cover within 0.1 m from 42% to 57% (the seams alone 55%, the closing alone 50%).
+  bool fill_seams = true;
   // Throws InvalidArgument unless every field is finite and in its documented domain.
   void validate() const;
 };

@@ -26,6 +26,11 @@ void VoteGridOptions::validate() const {
     fail("resolution must be a positive number of metres, got " + std::to_string(resolution));
   if (!std::isfinite(hit_margin) || hit_margin < 0.0)
     fail("hit_margin must be >= 0 metres, got " + std::to_string(hit_margin));
+  if (!std::isfinite(max_hit_margin) || max_hit_margin < hit_margin)
+    fail("max_hit_margin must be >= hit_margin (" + std::to_string(hit_margin) + " m), got " +
+         std::to_string(max_hit_margin));
+  if (!std::isfinite(max_surface_gap) || max_surface_gap < 0.0)
+    fail("max_surface_gap must be >= 0 metres, got " + std::to_string(max_surface_gap));
   if (free_vote <= 0) fail("free_vote must be positive, got " + std::to_string(free_vote));
   if (occupied_vote <= 0) fail("occupied_vote must be positive, got " + std::to_string(occupied_vote));
   if (min_vote < -32767 || max_vote > 32767)
@@ -75,19 +80,29 @@ std::size_t VoteGrid::storageIndex(long cx, long cy) const {
 
 int VoteGrid::vote(long cx, long cy) const {
   if (!inStorage(cx, cy)) return 0;
-  const std::int16_t v = cells_[storageIndex(cx, cy)];
+  const std::int16_t v = cells_[storageIndex(cx, cy)].vote;
   return v == kUnobserved ? 0 : v;
 }
 
 bool VoteGrid::observed(long cx, long cy) const {
-  return inStorage(cx, cy) && cells_[storageIndex(cx, cy)] != kUnobserved;
+  return inStorage(cx, cy) && cells_[storageIndex(cx, cy)].vote != kUnobserved;
 }
 
 CellState VoteGrid::state(long cx, long cy) const {
   if (!observed(cx, cy)) return CellState::Unknown;
-  const int v = cells_[storageIndex(cx, cy)];
+  const Cell& c = cells_[storageIndex(cx, cy)];
+  const int v = c.vote;
   if (v >= options_.free_threshold) return CellState::Free;
   if (v <= options_.occupied_threshold) return CellState::Obstacle;
+  if (!options_.neighbour_support || v > -options_.occupied_vote) return CellState::Unknown;
+  // One net sighting: an obstacle when a neighbour holds obstacle evidence from another observation.
+  for (long dy = -1; dy <= 1; ++dy)
+    for (long dx = -1; dx <= 1; ++dx) {
+      if ((dx == 0 && dy == 0) || !inStorage(cx + dx, cy + dy)) continue;
+      const Cell& n = cells_[storageIndex(cx + dx, cy + dy)];
+      if (n.vote == kUnobserved || n.vote > -options_.occupied_vote) continue;
+      if (n.vote <= options_.occupied_threshold || n.hit != c.hit) return CellState::Obstacle;
+    }
   return CellState::Unknown;
 }
 
@@ -124,7 +139,7 @@ void VoteGrid::reserve(const CellIndex& lo, const CellIndex& hi) {
     mhi = nhi;
   }
   const long w = mhi.x - mlo.x + 1, h = mhi.y - mlo.y + 1;
-  std::vector<std::int16_t> grown(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), kUnobserved);
+  std::vector<Cell> grown(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
   for (long r = 0; r < store_h_; ++r) {
     const auto src = cells_.begin() + static_cast<std::ptrdiff_t>(r * store_w_);
     const std::size_t dst = static_cast<std::size_t>(store_min_.y + r - mlo.y) * static_cast<std::size_t>(w) +
@@ -137,10 +152,11 @@ void VoteGrid::reserve(const CellIndex& lo, const CellIndex& hi) {
   store_h_ = h;
 }
 
-void VoteGrid::applyVote(std::size_t index, long cx, long cy, int delta) {
-  std::int16_t& c = cells_[index];
-  const int v = c == kUnobserved ? 0 : c;
-  c = static_cast<std::int16_t>(std::clamp(v + delta, options_.min_vote, options_.max_vote));
+void VoteGrid::applyVote(std::size_t index, long cx, long cy, int delta, std::uint16_t hit) {
+  Cell& c = cells_[index];
+  const int v = c.vote == kUnobserved ? 0 : c.vote;
+  c.vote = static_cast<std::int16_t>(std::clamp(v + delta, options_.min_vote, options_.max_vote));
+  if (hit) c.hit = hit;
   if (empty_) {
     min_ = max_ = {cx, cy};
     empty_ = false;
@@ -148,6 +164,11 @@ void VoteGrid::applyVote(std::size_t index, long cx, long cy, int delta) {
     min_ = {std::min(min_.x, cx), std::min(min_.y, cy)};
     max_ = {std::max(max_.x, cx), std::max(max_.y, cy)};
   }
+}
+
+std::uint16_t VoteGrid::nextStamp() {
+  observations_ = observations_ % 65535u + 1u;
+  return static_cast<std::uint16_t>(observations_);
 }
 
 // Amanatides & Woo, "A fast voxel traversal algorithm for ray tracing" (1987), in 2-D, on a segment.
@@ -193,6 +214,7 @@ void VoteGrid::addRay(const Vec2& origin, const Vec2& end, bool hit) {
   if (!finite(origin) || !finite(end)) throw InvalidArgument("vote grid: ray with a non-finite end point");
   const CellIndex c0 = worldToCell(origin), c1 = worldToCell(end);
   reserve({std::min(c0.x, c1.x), std::min(c0.y, c1.y)}, {std::max(c0.x, c1.x), std::max(c0.y, c1.y)});
+  const std::uint16_t stamp = nextStamp();
   // A hit spares the cells within hit_margin before it (see VoteGridOptions::hit_margin).
   const bool spare = hit && options_.hit_margin > 0;
   const double stop = (end - origin).norm() - options_.hit_margin;
@@ -200,10 +222,10 @@ void VoteGrid::addRay(const Vec2& origin, const Vec2& end, bool hit) {
   traverse(origin, end, [&](long cx, long cy, bool last) {
     if (!last) {
       if (!spare || (cellCenter({cx, cy}) - origin).dot(dir) < stop)
-        applyVote(storageIndex(cx, cy), cx, cy, options_.free_vote);
+        applyVote(storageIndex(cx, cy), cx, cy, options_.free_vote, 0);
     }
     else if (hit)
-      applyVote(storageIndex(cx, cy), cx, cy, -options_.occupied_vote);
+      applyVote(storageIndex(cx, cy), cx, cy, -options_.occupied_vote, stamp);
   });
 }
 
@@ -216,44 +238,113 @@ void VoteGrid::addScan(const Pose2& sensor, double angle_min, double angle_incre
   if (!std::isfinite(free_range_for_invalid) || free_range_for_invalid < 0.0)
     throw InvalidArgument("vote grid: free_range_for_invalid must be >= 0, got " +
                           std::to_string(free_range_for_invalid));
-  struct Ray {
-    Vec2 end;
-    bool hit;
-  };
+  // Every bearing's end point (invalid rays too, so that neighbours keep their index).
   const Vec2 o = sensor.translation();
-  std::vector<Ray> rays;
-  rays.reserve(ranges.size());
-  for (std::size_t k = 0; k < ranges.size(); ++k) {
+  const std::size_t n = ranges.size();
+  std::vector<Vec2> ends(n), dirs(n);
+  std::vector<std::uint8_t> kind(n, 0);  // 0: nothing, 1: free to its end, 2: hit
+  bool any = false;
+  for (std::size_t k = 0; k < n; ++k) {
     const double r = ranges[k];
     const bool valid = std::isfinite(r) && r > 0.0;
     if (!valid && free_range_for_invalid == 0.0) continue;
     const double a = sensor.theta + angle_min + static_cast<double>(k) * angle_increment;
-    const Vec2 dir(std::cos(a), std::sin(a));
-    rays.push_back({o + (valid ? r : free_range_for_invalid) * dir, valid});
+    dirs[k] = Vec2(std::cos(a), std::sin(a));
+    ends[k] = o + (valid ? r : free_range_for_invalid) * dirs[k];
+    kind[k] = valid ? 2 : 1;
+    any = true;
   }
-  if (rays.empty()) return;
+  if (!any) return;
 
   // Grow once for the whole scan.
   CellIndex lo = worldToCell(o), hi = lo;
-  for (const Ray& ray : rays) {
-    const CellIndex c = worldToCell(ray.end);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (kind[k] == 0) continue;
+    const CellIndex c = worldToCell(ends[k]);
     lo = {std::min(lo.x, c.x), std::min(lo.y, c.y)};
     hi = {std::max(hi.x, c.x), std::max(hi.y, c.y)};
   }
   reserve(lo, hi);
+  const std::uint16_t stamp = nextStamp();
+
+  // Surface links: returns k and k + 1 lie on one surface when both are hits at most max_surface_gap
+  // apart and the surface goes straight on at one end: the step from k to k - 1, or from k + 1 to
+  // k + 2, is within kMaxTurn of the line from k to k + 1. At a depth jump (an object's edge in front
+  // of a wall, two rays on one bearing) the link runs along the rays and the steps on either side
+  // across them, so it is not linked.
+  std::vector<std::uint8_t> link(n, 0);  // link[k]: k and k + 1 are linked
+  if (options_.max_surface_gap > 0.0) {
+    constexpr double kMaxTurn = 0.25;  // tan of the largest turn: 14 degrees
+    auto straightOn = [&](const Vec2& u, std::size_t from, long m) {
+      if (m < 0 || m >= static_cast<long>(n) || kind[static_cast<std::size_t>(m)] != 2) return false;
+      const Vec2 r = ends[static_cast<std::size_t>(m)] - ends[from];
+      return std::abs(u.x() * r.y() - u.y() * r.x()) <= kMaxTurn * std::abs(u.dot(r));
+    };
+    for (std::size_t k = 0; k + 1 < n; ++k) {
+      if (kind[k] != 2 || kind[k + 1] != 2) continue;
+      const Vec2 d = ends[k + 1] - ends[k];
+      const double gap = d.norm();
+      if (gap <= 0.0 || gap > options_.max_surface_gap) continue;
+      const Vec2 u = d / gap;
+      link[k] = straightOn(u, k, static_cast<long>(k) - 1) || straightOn(u, k + 1, static_cast<long>(k) + 2);
+    }
+  }
+
+  // Unit normal of the surface ray k hit, towards the sensor: from its linked neighbours (on each side
+  // the next linked return, or the one after it when that is closer than two cells, a baseline whose
+  // direction range noise would decide), the side less grazing to the ray; -dir (normal incidence)
+  // for a return linked to none.
+  const double min_baseline = 2.0 * options_.resolution;
+  auto surfaceNormal = [&](std::size_t k) {
+    const Vec2& dir = dirs[k];
+    double best = -1.0;
+    Vec2 tangent = Vec2::Zero();
+    for (int side : {-1, 1}) {
+      long j = static_cast<long>(k);
+      for (int step = 0; step < 2; ++step) {
+        const long next = j + side;
+        const bool linked = side > 0 ? next < static_cast<long>(n) && link[static_cast<std::size_t>(j)]
+                                     : next >= 0 && link[static_cast<std::size_t>(next)];
+        if (!linked) break;
+        j = next;
+        if ((ends[static_cast<std::size_t>(j)] - ends[k]).norm() >= min_baseline) break;
+      }
+      if (j == static_cast<long>(k)) continue;
+      const Vec2 t = (ends[static_cast<std::size_t>(j)] - ends[k]).normalized();
+      const double sine = std::abs(dir.x() * t.y() - dir.y() * t.x());
+      if (sine > best) best = sine, tangent = t;
+    }
+    if (best <= 0.0) return Vec2(-dir);
+    const Vec2 normal(-tangent.y(), tangent.x());
+    return normal.dot(dir) > 0.0 ? Vec2(-normal) : normal;
+  };
 
   // Each sighting as (storage index << 1) | (free ? 1 : 0): after sorting, the first entry of an index
-  // is a hit when any ray of the scan ended in that cell.
+  // is a hit when any ray of the scan ended in that cell (or a linked surface crosses it).
   std::vector<std::uint64_t> seen;
-  for (const Ray& ray : rays) {
-    const bool spare = ray.hit && options_.hit_margin > 0;
-    const double stop = (ray.end - o).norm() - options_.hit_margin;
-    const Vec2 dir = (ray.end - o).normalized();
-    traverse(o, ray.end, [&](long cx, long cy, bool last) {
-      if (last && !ray.hit) return;
-      if (!last && spare && (cellCenter({cx, cy}) - o).dot(dir) >= stop) return;
+  const double margin = options_.hit_margin, max_margin = std::max(options_.max_hit_margin, margin);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (kind[k] == 0) continue;
+    const bool hit = kind[k] == 2;
+    const Vec2& end = ends[k];
+    const Vec2& dir = dirs[k];
+    // A hit spares the cells whose centres lie hit_margin or less in front of the surface it hit,
+    // among those within max_hit_margin of its end along the ray.
+    const bool spare = hit && margin > 0.0;
+    const double spare_from = (end - o).dot(dir) - max_margin;
+    const Vec2 normal = spare && max_margin > margin ? surfaceNormal(k) : Vec2(-dir);
+    traverse(o, end, [&](long cx, long cy, bool last) {
+      if (last && !hit) return;
+      if (!last && spare) {
+        const Vec2 c = cellCenter({cx, cy});
+        if ((c - o).dot(dir) >= spare_from && (c - end).dot(normal) <= margin) return;
+      }
       seen.push_back((static_cast<std::uint64_t>(storageIndex(cx, cy)) << 1) | (last ? 0u : 1u));
     });
+    if (k + 1 < n && link[k])
+      traverse(end, ends[k + 1], [&](long cx, long cy, bool) {
+        seen.push_back(static_cast<std::uint64_t>(storageIndex(cx, cy)) << 1);
+      });
   }
   std::sort(seen.begin(), seen.end());
   const auto w = static_cast<std::uint64_t>(store_w_);
@@ -261,7 +352,10 @@ void VoteGrid::addScan(const Pose2& sensor, double angle_min, double angle_incre
     if (i > 0 && (seen[i] >> 1) == (seen[i - 1] >> 1)) continue;
     const std::uint64_t index = seen[i] >> 1;
     const long cx = store_min_.x + static_cast<long>(index % w), cy = store_min_.y + static_cast<long>(index / w);
-    applyVote(static_cast<std::size_t>(index), cx, cy, (seen[i] & 1u) ? options_.free_vote : -options_.occupied_vote);
+    if (seen[i] & 1u)
+      applyVote(static_cast<std::size_t>(index), cx, cy, options_.free_vote, 0);
+    else
+      applyVote(static_cast<std::size_t>(index), cx, cy, -options_.occupied_vote, stamp);
   }
 }
 

@@ -15,6 +15,7 @@
 #include "engine/error.h"
 #include "engine/occupancy_grid.h"
 #include "engine/vote_grid.h"
+#include "grazing_corridor.h"
 
 namespace selfloc {
 namespace {
@@ -319,12 +320,97 @@ TEST(Vectorize, UnknownCellsInTheStepsOfAStaircase) {
   EXPECT_GT(found[0].length(), 3.5);
   VectorizeOptions strict;
   strict.fill_unknown_gaps = false;
+  strict.fill_seams = false;  // a step cell has an obstacle on one side and free opposite: a seam too
   const std::vector<Segment> broken = vectorizeGrid(g, strict);
   for (const Segment& s : broken) EXPECT_LT(s.length(), 1.0) << describe(broken);
   // And the filling does not move a clean wall: same segments either way.
   const std::vector<Segment> a = vectorizeGrid(clean), b = vectorizeGrid(clean, strict);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].a, b[i].a);
+}
+
+// A wall (row 40, x = 10 .. 69) with free space below and unknown above, broken by unknown gaps of
+// one (x = 25), two (40, 41) and three (55 .. 57) cells: the closing joins the first two, not the
+// third; without it every gap cuts the wall. Free cells are never closed: the same gaps seen through
+// (free) cut it whatever the option.
+TEST(Vectorize, ClosingJoinsObstacleGapsOfOneOrTwoUnknownCells) {
+  auto wall = [](CellState gap) {
+    OccupancyGrid g = render({0, 0}, 80, 60, [](const Vec2& p) {
+      return p.y() < 40 * kRes ? CellState::Free : CellState::Unknown;
+    });
+    for (long x = 10; x < 70; ++x) setCell(g, x, 40, CellState::Obstacle);
+    for (const long x : {25L, 40L, 41L, 55L, 56L, 57L}) setCell(g, x, 40, gap);
+    return g;
+  };
+  // The wall's segments: its lower face (y = 2), directed -x (free below, on the left), by x.
+  auto along = [](const std::vector<Segment>& found) {
+    std::vector<Segment> out;
+    for (const Segment& s : found)
+      if (std::abs(s.midpoint().y() - 2.0) < 0.01 && directionDifference(s.direction(), std::numbers::pi) < kTwoDeg)
+        out.push_back(s);
+    std::sort(out.begin(), out.end(), [](const Segment& p, const Segment& q) { return p.b.x() < q.b.x(); });
+    return out;
+  };
+  const std::vector<Segment> closed = along(vectorizeGrid(wall(CellState::Unknown)));
+  ASSERT_EQ(closed.size(), 2u) << describe(closed);
+  EXPECT_NEAR(closed[0].b.x(), 10 * kRes, 1e-9);
+  EXPECT_NEAR(closed[0].a.x(), 55 * kRes, 1e-9);
+  EXPECT_NEAR(closed[1].b.x(), 58 * kRes, 1e-9);
+  EXPECT_NEAR(closed[1].a.x(), 70 * kRes, 1e-9);
+  VectorizeOptions open;
+  open.close_obstacle_gaps = false;
+  EXPECT_EQ(along(vectorizeGrid(wall(CellState::Unknown), open)).size(), 4u);
+  EXPECT_EQ(along(vectorizeGrid(wall(CellState::Free))).size(), 4u);
+}
+
+// A seam of unknown cells (row 39, x = 20 .. 49) between the free space and a wall (row 40): with
+// fill_seams the wall is one segment along its whole length, without it the seam cuts it out.
+TEST(Vectorize, SeamsOfUnknownCellsInFrontOfAWallAreFilled) {
+  OccupancyGrid g = render({0, 0}, 80, 60, [](const Vec2& p) {
+    return p.y() < 40 * kRes ? CellState::Free : p.y() < 45 * kRes ? CellState::Obstacle : CellState::Unknown;
+  });
+  for (long x = 20; x < 50; ++x) setCell(g, x, 39, CellState::Unknown);
+  const std::vector<Segment> filled = vectorizeGrid(g);
+  ASSERT_EQ(filled.size(), 1u) << describe(filled);
+  EXPECT_NEAR(filled[0].length(), 80 * kRes, 1e-9);
+  EXPECT_NEAR(filled[0].a.y(), 2.0, 1e-9);
+  VectorizeOptions no_seams;
+  no_seams.fill_seams = false;
+  const std::vector<Segment> cut = vectorizeGrid(g, no_seams);
+  ASSERT_EQ(cut.size(), 2u) << describe(cut);
+  for (const Segment& s : cut) EXPECT_LE(s.length(), 31 * kRes + 1e-9);  // 20 and 30 cells, and the corner
+  EXPECT_LT(cut[0].length() + cut[1].length(), 52 * kRes);
+}
+
+// End to end: the vote grid of a corridor seen only at grazing incidence (tests/engine/
+// grazing_corridor.h) vectorizes into one segment along each wall, over the 13 m the scans saw;
+// the grid and vectorizer before surface links, neighbour support, the incidence margin, the
+// closing and the seams gave pieces of at most 3.6 m (seeds 5-7).
+TEST(Vectorize, GrazingCorridorIsOneSegmentPerWall) {
+  for (const unsigned seed : {5u, 6u, 7u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    testing::GrazingCorridor corridor;
+    corridor.seed = seed;
+    VoteGrid g;
+    corridor.drive(g);
+    VoteGrid plain(testing::plainVoteOptions());
+    corridor.drive(plain);
+    VectorizeOptions before;
+    before.close_obstacle_gaps = false;
+    before.fill_seams = false;
+    const std::vector<Segment> found = vectorizeGrid(occupancyOf(g)), old = vectorizeGrid(occupancyOf(plain), before);
+    auto longestAlong = [](const Segment& wall, const std::vector<Segment>& segments) {
+      double longest = 0.0;
+      for (const Segment& s : segments)
+        if (directionDifference(s.direction(), wall.direction()) < kTwoDeg && std::abs(s.midpoint().y() - wall.a.y()) < 0.1)
+          longest = std::max(longest, s.length());
+      return longest;
+    };
+    for (const Segment& wall : corridor.walls()) {
+      EXPECT_GT(longestAlong(wall, found), 12.0) << describe(found);
+      EXPECT_LT(longestAlong(wall, old), 5.0);
+    }
+  }
 }
 
 TEST(Vectorize, ThinWallGivesTwoOppositeSegments) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/error.h"
+#include "grazing_corridor.h"
 
 namespace selfloc {
 namespace {
@@ -173,7 +174,8 @@ TEST(VoteGrid, FreeAndOccupiedVotesAccumulateAndSaturate) {
 // A hit casts no free vote within hit_margin of its end, so a ray that ends one cell behind the
 // wall's surface (range noise) does not vote the surface cell free; a miss is free to its end.
 TEST(VoteGrid, HitMarginSparesTheCellsBeforeAHit) {
-  VoteGridOptions o;  // 5 cm cells, hit_margin 0.1 m
+  VoteGridOptions o;  // 5 cm cells
+  o.hit_margin = 0.1;  // two cells (the default is one), so that the cell at the margin's edge shows
   VoteGrid g(o);
   const Vec2 a(0.025, 0.025), b(1.025, 0.025);  // cells 0..19 before the end, 20 hit
   g.addRay(a, b, true);
@@ -383,6 +385,250 @@ TEST(VoteGrid, ValidateRejectsBadOptions) {
   bad([](VoteGridOptions& o) { o.max_vote = -1; });
   bad([](VoteGridOptions& o) { o.max_vote = 40000; });
   bad([](VoteGridOptions& o) { o.min_vote = -40000; });
+}
+
+// The stretches of 5 cm columns x in [x0, x1) with no Obstacle cell within one cell of the line y.
+int obstacleGaps(const VoteGrid& g, double y, double x0, double x1) {
+  int gaps = 0;
+  bool previous = true;
+  for (double x = x0 + 0.025; x < x1; x += 0.05) {
+    const CellIndex c = g.worldToCell({x, y});
+    bool hit = false;
+    for (long dy = -1; dy <= 1; ++dy) hit |= g.state(c.x, c.y + dy) == CellState::Obstacle;
+    gaps += !hit && previous;
+    previous = hit;
+  }
+  return gaps;
+}
+
+// The fraction of those columns that have one.
+double obstacleColumns(const VoteGrid& g, double y, double x0, double x1) {
+  long columns = 0, solid = 0;
+  for (double x = x0 + 0.025; x < x1; x += 0.05) {
+    const CellIndex c = g.worldToCell({x, y});
+    bool hit = false;
+    for (long dy = -1; dy <= 1; ++dy) hit |= g.state(c.x, c.y + dy) == CellState::Obstacle;
+    ++columns;
+    solid += hit;
+  }
+  return static_cast<double>(solid) / static_cast<double>(columns);
+}
+
+// A corridor seen only at grazing incidence (10-40 degrees), with range noise and pose error: both
+// walls come out as continuous obstacle lines over the 7 m every scan saw, with free space in front
+// of them. Without surface links, neighbour support and the incidence margin (the grid before them)
+// each wall was broken in 6 to 15 places (seeds 5-7).
+TEST(VoteGrid, WallsSeenAtGrazingIncidenceAreContinuousLines) {
+  for (const unsigned seed : {5u, 6u, 7u}) {
+    testing::GrazingCorridor corridor;
+    corridor.seed = seed;
+    VoteGrid g;
+    corridor.drive(g);
+    VoteGrid plain(testing::plainVoteOptions());
+    corridor.drive(plain);
+    for (const double y : {corridor.half_width, -corridor.half_width}) {
+      SCOPED_TRACE("seed " + std::to_string(seed) + ", wall y = " + std::to_string(y));
+      EXPECT_EQ(obstacleGaps(g, y, 2.0, 9.0), 0);
+      long free = 0, columns = 0;
+      for (double x = 2.025; x < 9.0; x += 0.05, ++columns)
+        free += g.state(g.worldToCell({x, 0.8 * y})) == CellState::Free;
+      EXPECT_EQ(free, columns);  // 0.2 m in front of the wall
+      EXPECT_GE(obstacleGaps(plain, y, 2.0, 9.0), 5);
+    }
+  }
+}
+
+// Each of the three rules matters: in the corridor driven with a scan every metre (three seeds), the
+// walls lose columns without any one of them.
+TEST(VoteGrid, SurfaceLinksNeighbourSupportAndIncidenceMarginEachHelp) {
+  auto solidity = [](const VoteGridOptions& o) {
+    double sum = 0.0;
+    for (const unsigned seed : {5u, 6u, 7u}) {
+      testing::GrazingCorridor corridor;
+      corridor.step = 1.0;
+      corridor.seed = seed;
+      VoteGrid g(o);
+      corridor.drive(g);
+      sum += obstacleColumns(g, corridor.half_width, 2.0, 9.0) + obstacleColumns(g, -corridor.half_width, 2.0, 9.0);
+    }
+    return sum / 6.0;
+  };
+  const double all = solidity(VoteGridOptions{});
+  VoteGridOptions no_links, no_support, fixed_margin;
+  no_links.max_surface_gap = 0.0;
+  no_support.neighbour_support = false;
+  fixed_margin.max_hit_margin = fixed_margin.hit_margin;
+  EXPECT_GT(all, 0.95);
+  EXPECT_GT(all, solidity(no_links) + 0.1);
+  EXPECT_GT(all, solidity(no_support) + 0.02);
+  EXPECT_GT(all, solidity(fixed_margin));
+  EXPECT_LT(solidity(testing::plainVoteOptions()), 0.7);
+}
+
+// One scan of a wall at y = 1.01 with rays at 10-30 degrees to it. The cells whose centres lie 3.5 cm
+// in front of its surface (row 19) are within hit_margin (5 cm) of it, and no ray votes them free;
+// with a fixed margin along the ray (max_hit_margin = hit_margin) the grazing rays pass them free for
+// up to 0.06 / sin(incidence) before they end; with the margin capped at 0.1 m the most grazing ones
+// still do. Row 18 (8.5 cm in front) is free either way.
+TEST(VoteGrid, HitMarginGrowsAtGrazingIncidence) {
+  const double inc = degToRad(0.5), amin = degToRad(10.0);
+  std::vector<float> ranges;
+  for (double a = amin; a <= degToRad(30.0) + 1e-9; a += inc) ranges.push_back(static_cast<float>(1.01 / std::sin(a)));
+  auto freeInRow19 = [&](double max_hit_margin) {
+    VoteGridOptions o;
+    o.max_hit_margin = max_hit_margin;
+    VoteGrid g(o);
+    g.addScan(Pose2(0.0, 0.0, 0.0), amin, inc, ranges);
+    long n = 0;
+    for (long cx = 0; cx < 140; ++cx) n += g.vote(cx, 19) > 0;
+    for (long cx = 40; cx < 100; ++cx) {
+      EXPECT_GT(g.vote(cx, 18), 0) << cx;  // outside the margin: free
+      EXPECT_LT(g.vote(cx, 20), 0) << cx;  // the surface: hit (the returns are linked)
+    }
+    return n;
+  };
+  const long fixed = freeInRow19(0.05), capped = freeInRow19(0.1), grown = freeInRow19(1.0);
+  EXPECT_GT(fixed, 40);
+  EXPECT_GT(capped, 0);
+  EXPECT_LT(capped, fixed);
+  EXPECT_EQ(grown, 0);
+}
+
+// Returns on one surface are linked (the cells between them are hit), those across a depth jump are
+// not: a box face at x = 1 in front of a wall at x = 1.3, seen by one scan.
+TEST(VoteGrid, SurfaceLinksJoinOneSurfaceButNotADepthJump) {
+  const double inc = degToRad(0.5), amin = degToRad(-10.0);
+  std::vector<float> ranges;
+  for (int k = 0; k <= 40; ++k) {
+    const double a = amin + k * inc;
+    ranges.push_back(static_cast<float>((k <= 20 ? 1.0 : 1.3) / std::cos(a)));
+  }
+  VoteGrid g;
+  g.addScan(Pose2(0.0, 0.0, 0.0), amin, inc, ranges);
+  // Box face: x = 1.0 is cell column 20 (boundary: 1.0 / 0.05 may round either way) or 19; wall
+  // x = 1.3: column 26. Every row the box face spans (y in [-0.176, 0]) is hit, and so is the wall's.
+  for (long cy = g.worldToCell({1.0, -0.17}).y; cy <= g.worldToCell({1.0, -0.005}).y; ++cy)
+    EXPECT_TRUE(g.vote(19, cy) < 0 || g.vote(20, cy) < 0) << cy;
+  for (long cy = g.worldToCell({1.3, 0.015}).y; cy <= g.worldToCell({1.3, 0.225}).y; ++cy)
+    EXPECT_LT(g.vote(26, cy), 0) << cy;
+  // Between the box's last return (1.0, 0) and the wall's first (1.3, 0.011): nothing is hit.
+  for (long cx = 21; cx <= 25; ++cx)
+    for (long cy = -1; cy <= 0; ++cy) EXPECT_GE(g.vote(cx, cy), 0) << cx << "," << cy;
+  // At 15-20 degrees incidence and 4.4-5.8 m the returns fall 11-20 cm apart along a wall: without
+  // links the wall is dots, with them a line of every cell between the first and the last return.
+  VoteGridOptions no_links;
+  no_links.max_surface_gap = 0.0;
+  std::vector<float> far;
+  const double a0 = degToRad(15.0);
+  for (int k = 0; k <= 10; ++k) far.push_back(static_cast<float>(1.51 / std::sin(a0 + k * inc)));
+  VoteGrid linked, dotted(no_links);
+  linked.addScan(Pose2(0.0, 0.0, 0.0), a0, inc, far);
+  dotted.addScan(Pose2(0.0, 0.0, 0.0), a0, inc, far);
+  long linked_cells = 0, dotted_cells = 0;
+  for (long cx = 0; cx < 150; ++cx) {
+    linked_cells += linked.vote(cx, 30) < 0;
+    dotted_cells += dotted.vote(cx, 30) < 0;
+  }
+  const long first = g.worldToCell({1.51 / std::tan(a0 + 10 * inc), 0}).x, last = g.worldToCell({1.51 / std::tan(a0), 0}).x;
+  const long span = last - first + 1;
+  EXPECT_EQ(span, 31);
+  EXPECT_EQ(linked_cells, span);
+  EXPECT_EQ(dotted_cells, 11);
+}
+
+// A cell with one sighting is an obstacle when a neighbour has one from another observation (or is an
+// obstacle by its own vote), not when the neighbour's sighting is from the same observation.
+TEST(VoteGrid, NeighbourSupportNeedsAnotherObservation) {
+  const Vec2 o(0.025, 0.025), a(0.525, 0.025), b(0.575, 0.075);  // a: cell (10, 0), b: cell (11, 1)
+  VoteGrid two;
+  two.addRay(o, a, true);
+  EXPECT_EQ(two.state(10, 0), CellState::Unknown);
+  two.addRay(o, b, true);  // a second observation, diagonally next to the first
+  EXPECT_EQ(two.vote(10, 0), -3);
+  EXPECT_EQ(two.vote(11, 1), -3);
+  EXPECT_EQ(two.state(10, 0), CellState::Obstacle);
+  EXPECT_EQ(two.state(11, 1), CellState::Obstacle);
+  EXPECT_EQ(two.count(CellState::Obstacle), 2u);
+
+  VoteGridOptions off;
+  off.neighbour_support = false;
+  VoteGrid plain(off);
+  plain.addRay(o, a, true);
+  plain.addRay(o, b, true);
+  EXPECT_EQ(plain.count(CellState::Obstacle), 0u);
+
+  // One scan whose two rays end in those two cells: one observation, both unknown.
+  const double bearing = std::atan2(b.y() - o.y(), b.x() - o.x());
+  const std::vector<float> both = {0.5f, static_cast<float>((b - o).norm())};
+  VoteGrid one;
+  one.addScan(Pose2(o.x(), o.y(), 0.0), 0.0, bearing, both);
+  EXPECT_EQ(one.vote(10, 0), -3);
+  EXPECT_EQ(one.vote(11, 1), -3);
+  EXPECT_EQ(one.count(CellState::Obstacle), 0u);
+  // A scan that sees only a, then that scan again: a is an obstacle by its own vote (-6) and b, hit
+  // by the second scan only, next to it (the same last observation, but a strong neighbour).
+  VoteGrid strong;
+  strong.addRay(o, a, true);
+  strong.addScan(Pose2(o.x(), o.y(), 0.0), 0.0, bearing, both);
+  EXPECT_EQ(strong.vote(10, 0), -6);
+  EXPECT_EQ(strong.state(11, 1), CellState::Obstacle);
+  // A sighting outweighed by free passes (-3 + 1) is not supported.
+  VoteGrid passed;
+  passed.addRay(o, a, true);
+  passed.addRay(o, b, true);
+  passed.addRay({0.575, -0.3}, {0.575, 0.5}, false);  // passes cell (11, 1) free
+  EXPECT_EQ(passed.vote(11, 1), -2);
+  EXPECT_EQ(passed.state(11, 1), CellState::Unknown);
+  EXPECT_EQ(passed.state(10, 0), CellState::Unknown);  // its only neighbour with a sighting lost it
+}
+
+// Section 2.3 with the new rules: a person 0.4 m wide, 1 m ahead, seen in one scan (a line of cells
+// linked into one surface) is not painted into the map; seen in two scans it is, and the scans that
+// then see the wall behind it remove it again.
+TEST(VoteGrid, APersonSeenOnceIsNotPaintedAndFadesWhenSeenTwice) {
+  const double inc = degToRad(0.5), amin = -degToRad(11.0);
+  std::vector<float> person, wall;
+  for (double a = amin; a <= -amin + 1e-9; a += inc) {
+    person.push_back(static_cast<float>(1.0 / std::cos(a)));
+    wall.push_back(static_cast<float>(3.0 / std::cos(a)));
+  }
+  const Pose2 sensor(0.0, 0.0, 0.0);
+  auto obstaclesNear = [](const VoteGrid& g) {  // obstacle cells with x < 2 m
+    long n = 0;
+    for (long cy = -10; cy <= 10; ++cy)
+      for (long cx = 0; cx < 40; ++cx) n += g.state(cx, cy) == CellState::Obstacle;
+    return n;
+  };
+  VoteGrid g;
+  g.addScan(sensor, amin, inc, person);
+  EXPECT_GE(g.count(CellState::Unknown), 1u);
+  EXPECT_EQ(obstaclesNear(g), 0);
+  g.addScan(sensor, amin, inc, person);
+  EXPECT_GE(obstaclesNear(g), 8);  // 0.4 m of cells
+  int passes = 0;
+  while (obstaclesNear(g) > 0 && passes < 20) {
+    g.addScan(sensor, amin, inc, wall);
+    ++passes;
+  }
+  EXPECT_LE(passes, 2);  // -6 -> -4: one net sighting each, all from the same (last) observation
+  EXPECT_GT(g.count(CellState::Obstacle), 0u);  // the wall at 3 m
+}
+
+TEST(VoteGrid, NewOptionsAreValidated) {
+  auto bad = [](auto change) {
+    VoteGridOptions o;
+    change(o);
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    EXPECT_THROW(VoteGrid{o}, InvalidArgument);
+  };
+  bad([](VoteGridOptions& o) { o.max_hit_margin = 0.04; });  // below hit_margin
+  bad([](VoteGridOptions& o) { o.max_hit_margin = std::numeric_limits<double>::infinity(); });
+  bad([](VoteGridOptions& o) { o.max_surface_gap = -0.1; });
+  bad([](VoteGridOptions& o) { o.max_surface_gap = std::numeric_limits<double>::quiet_NaN(); });
+  VoteGridOptions ok;
+  ok.hit_margin = ok.max_hit_margin = 0.0;
+  ok.max_surface_gap = 0.0;
+  EXPECT_NO_THROW(ok.validate());
 }
 
 TEST(VoteGrid, BadRaysAndScansThrow) {
