@@ -10,6 +10,7 @@ add_library(selfloc_engine
   point_refinement.cpp
   point_map.cpp
   pose_graph.cpp
+  pose_graph_covariance.cpp
   refinement.cpp
   segment_map.cpp
   vote_grid.cpp

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <tuple>
 
 #include "engine/error.h"
 
@@ -47,6 +46,7 @@ void PointMatchOptions::validate() const {
   if (!(max_distance_start > 0 && max_distance_end > 0 && robust_scale > 0 && inlier_distance > 0))
     throw InvalidArgument("point match distances must be > 0");
   if (!(damping >= 0)) throw InvalidArgument("point match damping must be >= 0");
+  if (!(point_sigma > 0)) throw InvalidArgument("point match point_sigma must be > 0");
 }
 
 namespace {
@@ -59,52 +59,49 @@ int facing(const Vec2& v) {
 
 PointMap::PointMap(const std::vector<ScanPoints>& scans, const PointMapOptions& o) : options_(o) {
   o.validate();
-  // Voxel averaging, in key order so the map does not depend on anything but its input.
-  struct Item {
-    std::tuple<long, long, int> key;
-    std::size_t order;
-    Vec2 p, v;
-  };
-  std::vector<Item> items;
+  // Voxel averaging, in key order (voxel row, column, facing; then input order) so the map depends on
+  // nothing but its input.
+  std::vector<Vec2> in_p, in_v;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys;
   for (const ScanPoints& s : scans)
     for (std::size_t k = 0; k < s.size(); ++k) {
       const Vec2& p = s.points[k];
-      items.push_back({{static_cast<long>(std::floor(p.x() / o.voxel)), static_cast<long>(std::floor(p.y() / o.voxel)),
-                        facing(s.view[k])},
-                       items.size(), p, s.view[k]});
+      const auto ix = static_cast<std::int64_t>(std::floor(p.x() / o.voxel)) + (std::int64_t{1} << 30);
+      const auto iy = static_cast<std::int64_t>(std::floor(p.y() / o.voxel)) + (std::int64_t{1} << 30);
+      if (ix < 0 || iy < 0 || ix >= (std::int64_t{1} << 31) || iy >= (std::int64_t{1} << 31))
+        throw InvalidArgument("point map: a point lies too far from the origin");
+      const std::uint64_t key = (static_cast<std::uint64_t>(iy) << 33) | (static_cast<std::uint64_t>(ix) << 2) |
+                                static_cast<std::uint64_t>(facing(s.view[k]));
+      keys.emplace_back(key, static_cast<std::uint32_t>(in_p.size()));
+      in_p.push_back(p);
+      in_v.push_back(s.view[k]);
     }
-  std::sort(items.begin(), items.end(),
-            [](const Item& a, const Item& b) { return std::tie(a.key, a.order) < std::tie(b.key, b.order); });
-  for (std::size_t i = 0; i < items.size();) {
+  std::sort(keys.begin(), keys.end());
+  for (std::size_t i = 0; i < keys.size();) {
     std::size_t j = i;
     Vec2 p = Vec2::Zero(), v = Vec2::Zero();
-    for (; j < items.size() && items[j].key == items[i].key; ++j) p += items[j].p, v += items[j].v;
+    for (; j < keys.size() && keys[j].first == keys[i].first; ++j) p += in_p[keys[j].second], v += in_v[keys[j].second];
     p_.push_back(p / static_cast<double>(j - i));
-    v_.push_back(v.norm() > 1e-12 ? Vec2(v.normalized()) : items[i].v);
+    v_.push_back(v.norm() > 1e-12 ? Vec2(v.normalized()) : in_v[keys[i].second]);
     i = j;
   }
   n_.assign(p_.size(), Vec2::Zero());
-  buildGrid();
-  // Normals: the principal axis of the same-facing neighbours.
+  grid_.build(p_, o.cell);
+  // Normals: the principal axis of the same-facing neighbours, found on a grid of the radius' size.
+  Grid near;
+  near.build(p_, o.normal_radius);
   const double r2 = o.normal_radius * o.normal_radius;
-  const long reach = static_cast<long>(std::ceil(o.normal_radius / o.cell));
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    const long cx = static_cast<long>(std::floor((p_[i].x() - x0_) / o.cell));
-    const long cy = static_cast<long>(std::floor((p_[i].y() - y0_) / o.cell));
     Vec2 mean = Vec2::Zero();
     Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
     std::size_t count = 0;
-    for (long y = std::max(0L, cy - reach); y <= std::min(ny_ - 1, cy + reach); ++y)
-      for (long x = std::max(0L, cx - reach); x <= std::min(nx_ - 1, cx + reach); ++x) {
-        const std::size_t c = static_cast<std::size_t>(y * nx_ + x);
-        for (std::uint32_t it = start_[c]; it < start_[c + 1]; ++it) {
-          const std::uint32_t k = items_[it];
-          if ((p_[k] - p_[i]).squaredNorm() > r2 || v_[k].dot(v_[i]) <= 0) continue;
-          mean += p_[k];
-          S += p_[k] * p_[k].transpose();
-          ++count;
-        }
-      }
+    near.visit(p_[i], 1, [&](std::uint32_t k) {
+      const Vec2 d = p_[k] - p_[i];  // relative to the point: no cancellation far from the origin
+      if (d.squaredNorm() > r2 || v_[k].dot(v_[i]) <= 0) return;
+      mean += d;
+      S += d * d.transpose();
+      ++count;
+    });
     if (count < o.normal_min_points) continue;
     mean /= static_cast<double>(count);
     const Eigen::Matrix2d C = S / static_cast<double>(count) - mean * mean.transpose();
@@ -116,48 +113,38 @@ PointMap::PointMap(const std::vector<ScanPoints>& scans, const PointMapOptions& 
   }
 }
 
-void PointMap::buildGrid() {
-  if (p_.empty()) return;
-  double x1 = p_[0].x(), y1 = p_[0].y();
-  x0_ = x1, y0_ = y1;
-  for (const Vec2& q : p_)
-    x0_ = std::min(x0_, q.x()), y0_ = std::min(y0_, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
-  const double cell = options_.cell;
-  nx_ = static_cast<long>((x1 - x0_) / cell) + 1;
-  ny_ = static_cast<long>((y1 - y0_) / cell) + 1;
-  start_.assign(static_cast<std::size_t>(nx_ * ny_ + 1), 0);
-  std::vector<std::uint32_t> cell_of(p_.size());
-  for (std::size_t k = 0; k < p_.size(); ++k) {
-    const long cx = std::min(nx_ - 1, static_cast<long>((p_[k].x() - x0_) / cell));
-    const long cy = std::min(ny_ - 1, static_cast<long>((p_[k].y() - y0_) / cell));
-    cell_of[k] = static_cast<std::uint32_t>(cy * nx_ + cx);
-    ++start_[cell_of[k] + 1];
+void PointMap::Grid::build(const std::vector<Vec2>& p, double cell_size) {
+  cell = cell_size;
+  if (p.empty()) return;
+  double x1 = p[0].x(), y1 = p[0].y();
+  x0 = x1, y0 = y1;
+  for (const Vec2& q : p) x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+  nx = static_cast<long>((x1 - x0) / cell) + 1;
+  ny = static_cast<long>((y1 - y0) / cell) + 1;
+  start.assign(static_cast<std::size_t>(nx * ny + 1), 0);
+  std::vector<std::uint32_t> cell_of(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const long cx = std::min(nx - 1, static_cast<long>((p[k].x() - x0) / cell));
+    const long cy = std::min(ny - 1, static_cast<long>((p[k].y() - y0) / cell));
+    cell_of[k] = static_cast<std::uint32_t>(cy * nx + cx);
+    ++start[cell_of[k] + 1];
   }
-  for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
-  items_.resize(p_.size());
-  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
-  for (std::size_t k = 0; k < p_.size(); ++k) items_[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
+  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  items.resize(p.size());
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t k = 0; k < p.size(); ++k) items[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
 }
 
 long PointMap::nearest(const Vec2& q, const Vec2& view, double gate, bool with_normal) const {
   if (p_.empty()) return -1;
-  const double cell = options_.cell;
-  const long cx = static_cast<long>(std::floor((q.x() - x0_) / cell));
-  const long cy = static_cast<long>(std::floor((q.y() - y0_) / cell));
-  const long reach = static_cast<long>(std::ceil(gate / cell));
   long best = -1;
   double best_d2 = gate * gate;
-  for (long y = std::max(0L, cy - reach); y <= std::min(ny_ - 1, cy + reach); ++y)
-    for (long x = std::max(0L, cx - reach); x <= std::min(nx_ - 1, cx + reach); ++x) {
-      const std::size_t c = static_cast<std::size_t>(y * nx_ + x);
-      for (std::uint32_t it = start_[c]; it < start_[c + 1]; ++it) {
-        const std::uint32_t k = items_[it];
-        const double d2 = (p_[k] - q).squaredNorm();
-        if (d2 > best_d2 || (d2 == best_d2 && best >= 0 && static_cast<long>(k) > best)) continue;
-        if (v_[k].dot(view) <= 0 || (with_normal && n_[k].isZero())) continue;
-        best_d2 = d2, best = static_cast<long>(k);
-      }
-    }
+  grid_.visit(q, static_cast<long>(std::ceil(gate / grid_.cell)), [&](std::uint32_t k) {
+    const double d2 = (p_[k] - q).squaredNorm();
+    if (d2 > best_d2 || (d2 == best_d2 && best >= 0 && static_cast<long>(k) > best)) return;
+    if (v_[k].dot(view) <= 0 || (with_normal && n_[k].isZero())) return;
+    best_d2 = d2, best = static_cast<long>(k);
+  });
   return best;
 }
 
@@ -181,7 +168,7 @@ bool agrees(const PointMap& map, const Vec2& q, const Vec2& v, double gate, doub
 }  // namespace
 
 PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, const Pose2& T0,
-                                const PointMatchOptions& o) {
+                                const PointMatchOptions& o, const std::optional<PosePrior>& prior) {
   PointMatchResult result;
   result.T_map_scan = T0;
   if (map.size() < 10 || scan.size() < 10) return result;
@@ -190,6 +177,7 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
   for (int it = 0; it < total; ++it) {
     const double f = it >= o.iterations - 1 || o.iterations == 1 ? 1.0 : static_cast<double>(it) / (o.iterations - 1);
     const double gate = o.max_distance_start + f * (o.max_distance_end - o.max_distance_start);
+    const double scale = o.robust_scale;
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t used = 0;
@@ -199,10 +187,23 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
       const Vec2 q(c * a.x() - s * a.y() + T.x, s * a.x() + c * a.y() + T.y);
       const Vec2 v(c * scan.view[i].x() - s * scan.view[i].y(), s * scan.view[i].x() + c * scan.view[i].y());
       const long k = map.nearest(q, v, gate, true);
-      if (k < 0) continue;
+      if (k < 0) {
+        // No line near: the nearest point, if any (far clutter ahead in a corridor: sparse, but the
+        // only thing that fixes the position along it).
+        const long c = o.point_to_point_weight > 0 ? map.nearest(q, v, gate, false) : -1;
+        if (c < 0) continue;
+        const Vec2 d = q - map.point(c);
+        const double w = o.point_to_point_weight / (1.0 + d.squaredNorm() / (scale * scale));
+        Eigen::Matrix<double, 2, 3> J;
+        J << 1, 0, -q.y(), 0, 1, q.x();
+        H += w * J.transpose() * J;
+        g += w * J.transpose() * d;
+        ++used;
+        continue;
+      }
       const Vec2& n = map.normal(k);
       const double r = n.dot(q - map.point(k));
-      const double w = 1.0 / (1.0 + (r / o.robust_scale) * (r / o.robust_scale));
+      const double w = 1.0 / (1.0 + (r / scale) * (r / scale));
       // Left perturbation q -> R(dth) q + dt: dq/dth = perp(q).
       const Eigen::Vector3d J(n.x(), n.y(), n.dot(Vec2(-q.y(), q.x())));
       H += w * J * J.transpose();
@@ -211,8 +212,24 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
     }
     result.correspondences = used;
     if (used < 10) return result;
-    const double lambda = o.damping * H.diagonal().maxCoeff();
-    const Eigen::Vector3d delta = -(H + lambda * Eigen::Matrix3d::Identity()).ldlt().solve(g);
+    if (prior) {
+      // e = T - prior, with de/d(left perturbation) = [I, perp(t); 0, 1].
+      H /= o.point_sigma * o.point_sigma;
+      g /= o.point_sigma * o.point_sigma;
+      const Pose2& P = prior->T_map_scan;
+      const Eigen::Vector3d e(T.x - P.x, T.y - P.y, wrapAngle(T.theta - P.theta));
+      Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+      J(0, 2) = -T.y, J(1, 2) = T.x;
+      const Eigen::Vector3d w(1 / (prior->sigma_translation * prior->sigma_translation),
+                              1 / (prior->sigma_translation * prior->sigma_translation),
+                              1 / (prior->sigma_rotation * prior->sigma_rotation));
+      H += J.transpose() * w.asDiagonal() * J;
+      g += J.transpose() * w.asDiagonal() * e;
+    }
+    // Translation and rotation damped apart: the rotation entry grows with the square of the returns'
+    // range, and a damping scaled by it would freeze a translation the returns do fix.
+    const double dt = o.damping * std::max(H(0, 0), H(1, 1)), dr = o.damping * H(2, 2);
+    const Eigen::Vector3d delta = -(H + Eigen::Vector3d(dt, dt, dr).asDiagonal().toDenseMatrix()).ldlt().solve(g);
     if (!delta.allFinite()) return result;
     T = Pose2(delta(0), delta(1), delta(2)) * T;
     if (f == 1.0 && std::hypot(delta(0), delta(1)) < o.converged_translation &&

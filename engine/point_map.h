@@ -8,8 +8,11 @@
 // Every return knows which side it was seen from (the direction back to its sensor), so the two faces
 // of a thin wall are never matched to each other.
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "engine/free_space.h"
@@ -45,7 +48,8 @@ struct PointMapOptions {
 };
 
 // Points with their facing and line normal (zero when the neighbourhood is not a line), with a grid
-// for nearest look-ups. Deterministic: built in input order, voxels in key order.
+// for nearest look-ups. Deterministic: built in input order, voxels in key order. Throws
+// InvalidArgument for bad options or a point farther than about 3e7 voxels from the origin.
 class PointMap {
  public:
   PointMap(const std::vector<ScanPoints>& scans, const PointMapOptions& options = {});
@@ -58,12 +62,28 @@ class PointMap {
   long nearest(const Vec2& q, const Vec2& view, double gate, bool with_normal) const;
 
  private:
-  void buildGrid();
+  // Square cells over the points' bounding box, in CSR form, indices ascending within a cell.
+  struct Grid {
+    double cell = 1.0, x0 = 0, y0 = 0;
+    long nx = 0, ny = 0;
+    std::vector<std::uint32_t> start, items;
+    void build(const std::vector<Vec2>& p, double cell_size);
+    // Calls f(index) for the points of the cells within `reach` cells of q's, in a fixed order.
+    template <class F>
+    void visit(const Vec2& q, long reach, F&& f) const {
+      if (items.empty()) return;
+      const long cx = static_cast<long>(std::floor((q.x() - x0) / cell));
+      const long cy = static_cast<long>(std::floor((q.y() - y0) / cell));
+      for (long y = std::max(0L, cy - reach); y <= std::min(ny - 1, cy + reach); ++y)
+        for (long x = std::max(0L, cx - reach); x <= std::min(nx - 1, cx + reach); ++x) {
+          const std::size_t c = static_cast<std::size_t>(y * nx + x);
+          for (std::uint32_t it = start[c]; it < start[c + 1]; ++it) f(items[it]);
+        }
+    }
+  };
   PointMapOptions options_;
   std::vector<Vec2> p_, v_, n_;
-  double x0_ = 0, y0_ = 0;
-  long nx_ = 0, ny_ = 0;
-  std::vector<std::uint32_t> start_, items_;  // CSR cells, indices ascending within a cell
+  Grid grid_;
 };
 
 struct PointMatchOptions {
@@ -77,19 +97,31 @@ struct PointMatchOptions {
   // Cauchy weights w = 1 / (1 + (r / c)^2): a wall that moved, a person, a mixed return at an edge
   // pull much less than the many returns that agree.
   double robust_scale = 0.03;  // metres
-  // Levenberg damping (times the Hessian's largest diagonal entry): where the scene leaves a direction
-  // unconstrained (a featureless corridor) the pose stays where it started along it.
-  double damping = 0.03;
+  // A return with no line within the gate is pulled onto its nearest map point with this weight
+  // (relative to a point-to-line residual; 0: such returns are left out). Small: sparse far returns
+  // matched point to point pull towards the pose they were sampled from, which along a featureless
+  // corridor is the previous scan's (aces' ATE went from 0.103 to 0.079 m at 0.1; at 1 the simulated
+  // office lost a step along its corridor).
+  double point_to_point_weight = 0.1;
+  // Levenberg damping, times the Hessian's larger translation entry for x and y and its rotation entry
+  // for theta: where the scene leaves a direction unconstrained (a featureless corridor) the pose
+  // stays where it started along it.
+  double damping = 0.001;
   double converged_translation = 1e-5;  // metres
   double converged_rotation = 1e-6;     // radians
-  // A return agrees with the map when its line (or, without one, its nearest point) is within this.
+  // A return agrees with the map when the line of its nearest lined map point within twice this is
+  // within this, or else a map point facing the same way is.
   double inlier_distance = 0.05;  // metres
+  // The standard deviation of one return's point-to-line distance (metres), when a prior is given.
+  // Returns of one scan are not independent (one wall, one range bias), so this is larger than the
+  // sensor's noise: it sets how much the many returns outweigh the prior.
+  double point_sigma = 0.1;
   void validate() const;  // throws InvalidArgument
 };
 
 struct PointMatchResult {
   Pose2 T_map_scan;                  // the scan's frame in the map's frame
-  std::size_t correspondences = 0;   // returns with a line within the final gate
+  std::size_t correspondences = 0;   // returns paired with the map in the last iteration
   std::size_t inliers = 0;           // returns that agree (inlier_distance)
   double inlier_fraction = 0.0;      // inliers / returns of the scan
   double rms = 0.0;                  // metres: rms point-to-line distance of the inliers
@@ -100,9 +132,19 @@ struct PointMatchResult {
   bool ok = false;  // false when too few correspondences (T0 returned)
 };
 
-// Registers `scan` (its own frame) onto `map`, starting from T0 = T_map_scan.
+// A Gaussian prior on T_map_scan (e.g. odometry): it decides only the directions the returns leave
+// open (along a featureless corridor), since the returns' information dwarfs it elsewhere.
+struct PosePrior {
+  Pose2 T_map_scan;
+  double sigma_translation = 0.1;  // metres, per axis
+  double sigma_rotation = 0.1;     // radians
+};
+
+// Registers `scan` (its own frame) onto `map`, starting from T0 = T_map_scan. The point-to-line
+// residuals count in units of `point_sigma` against the prior's sigmas.
 PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, const Pose2& T0,
-                                const PointMatchOptions& options = {});
+                                const PointMatchOptions& options = {},
+                                const std::optional<PosePrior>& prior = std::nullopt);
 
 // Counts the returns of `scan`, moved by T_map_scan, that agree with the map (see PointMatchOptions).
 std::size_t pointMapInliers(const PointMap& map, const ScanPoints& scan, const Pose2& T_map_scan,

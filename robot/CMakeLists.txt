@@ -7,6 +7,7 @@ add_library(selfloc_robot
   svg.cpp
   map_io.cpp
   integration.cpp
+  loop_closure.cpp
   integration_outputs.cpp
   odometry.cpp
   pairs_protocol.cpp

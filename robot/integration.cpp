@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <optional>
 
 #include "engine/error.h"
-#include "engine/point_refinement.h"
-#include "engine/pose_graph.h"
 #include "robot/odometry.h"
 
 namespace selfloc {
@@ -15,110 +15,60 @@ void IntegrateOptions::validate() const {
   if (!(min_measure_fraction >= 0 && min_measure_fraction <= 1))
     throw InvalidArgument("min_measure_fraction must be in [0, 1]");
   if (threads < 0) throw InvalidArgument("threads must be >= 0");
+  if (submap_scans < 1) throw InvalidArgument("submap_scans must be >= 1");
+  if (!(submap_min_inliers >= 0 && submap_min_inliers <= 1 && recovery_min_inliers >= 0 && recovery_min_inliers <= 1))
+    throw InvalidArgument("submap_min_inliers and recovery_min_inliers must be in [0, 1]");
+  if (!(submap_max_shift > 0)) throw InvalidArgument("submap_max_shift must be > 0");
+  if (!(recovery_gate_translation > 0 && recovery_gate_rotation_deg > 0 && recovery_rotation_step_deg > 0 &&
+        recovery_max_rotation_deg >= 0))
+    throw InvalidArgument("recovery gates and rotation step must be > 0");
+  if (!(odometry_sigma_translation >= 0 && odometry_sigma_rotation_deg > 0))
+    throw InvalidArgument("odometry sigmas must be >= 0 (translation) and > 0 (rotation)");
   extraction.validate();
+  point_map.validate();
+  point_match.validate();
+  if (loop_closure) loops.validate();
 }
 
 namespace {
 
-// Segments of scans [first, last] in the frame of scan `centre`, with that scan's free space.
-PartialMap localMap(const IntegrationResult& r, std::size_t centre, std::size_t first, std::size_t last) {
-  PartialMap m;
-  m.free_space = r.maps[centre].free_space;
-  const Pose2 to_centre = r.poses[centre].inverse();
-  for (std::size_t j = first; j <= last; ++j) {
-    const Pose2 T = to_centre * r.poses[j];
-    for (const Segment& s : r.maps[j].segments) m.segments.push_back(s.transformed(T));
-  }
-  return m;
-}
+// A start of the point refinement, and how far the refinement may turn from it (radians).
+struct Start {
+  Pose2 T;
+  double max_rotation = 0.0;
+};
 
-void closeLoops(const Matcher& matcher, const IntegrateOptions& o, IntegrationResult& r) {
-  const std::size_t n = r.poses.size();
-  if (n < o.loop_min_gap + 2) return;
-  // The sequential edges, as integrated: a fallback is a guess and weighs less.
-  std::vector<PoseEdge> sequential;
-  for (std::size_t k = 1; k < n; ++k) {
-    PoseEdge e;
-    e.from = k - 1, e.to = k;
-    e.T_from_to = r.poses[k - 1].inverse() * r.poses[k];
-    e.sigma_translation = 0.05, e.sigma_rotation = 0.01;
-    if (r.fallback[k]) e.sigma_translation = 0.3, e.sigma_rotation = 0.1;
-    sequential.push_back(e);
-  }
-  std::vector<double> path(n, 0.0);  // distance travelled up to each scan
-  for (std::size_t k = 1; k < n; ++k)
-    path[k] = path[k - 1] + (r.poses[k].translation() - r.poses[k - 1].translation()).norm();
+struct Refined {
+  Pose2 T;
+  std::size_t inliers = 0;
+  Eigen::Matrix3d hessian;
+};
 
-  for (int round = 0; round < o.loop_rounds; ++round) {
-    std::vector<PoseEdge> loops;
-    for (std::size_t k = o.loop_min_gap; k < n; k += o.loop_stride) {
-      // The nearest older scans, at least loop_min_gap apart from each other too.
-      std::vector<std::pair<double, std::size_t>> near;
-      for (std::size_t j = 0; j + o.loop_min_gap <= k; ++j) {
-        const double d = (r.poses[j].translation() - r.poses[k].translation()).norm();
-        if (d < o.loop_radius) near.emplace_back(d, j);
-      }
-      std::sort(near.begin(), near.end());
-      std::vector<std::size_t> chosen;
-      for (const auto& [d, j] : near) {
-        bool apart = true;
-        for (std::size_t c : chosen) apart = apart && (j > c ? j - c : c - j) >= o.loop_min_gap;
-        if (apart) chosen.push_back(j);
-        if (chosen.size() >= o.loop_candidates) break;
-      }
-      if (chosen.empty()) continue;
-      const PointSet pk(r.maps[k].free_space, 0.25, 0.05);
-      for (std::size_t j : chosen) {
-        ++r.loops_tried;
-        const PartialMap around = localMap(r, j, j >= 2 ? j - 2 : 0, std::min(n - 1, j + 2));
-        Prior p;
-        p.T_1_2 = r.poses[j].inverse() * r.poses[k];
-        p.max_translation = o.loop_gate_translation;
-        p.max_rotation = degToRad(o.loop_gate_rotation_deg);
-        const MatchResult m = matcher.match(around, r.maps[k], p);
-        if (!m.found || m.measure_fraction < o.loop_min_fraction) continue;
-        // The points must agree too: a corridor aliased by one door still matches its walls' segments,
-        // but most of its returns then miss the other scan's.
-        const PointSet pj(r.maps[j].free_space, 0.25, 0.05);
-        if (pk.size() == 0 || static_cast<double>(pointInliers(pj, pk, m.T_1_2, 0.05)) <
-                                  o.loop_min_point_inliers * static_cast<double>(pk.size()))
-          continue;
-        const PoseError correction = poseError(p.T_1_2, m.T_1_2);
-        const double allowed = o.loop_max_correction + o.loop_drift_per_metre * (path[k] - path[j]);
-        if (correction.trans > allowed) continue;
-        PoseEdge e;
-        e.from = j, e.to = k, e.T_from_to = m.T_1_2, e.loop = true;
-        e.sigma_translation = 0.1, e.sigma_rotation = 0.03;
-        loops.push_back(e);
-      }
-    }
-    // Optimize, then drop the loops the optimized graph disagrees with (wrong loops that looked
-    // right on their own: a corridor matched one door further), and optimize again without them.
-    PoseGraphOptions po;
-    po.threads = o.threads > 0 ? o.threads : 1;
-    std::vector<Pose2> optimized = r.poses;
-    for (int pass = 0; pass < 4 && !loops.empty(); ++pass) {
-      // Graduated: a robust loss from the start would treat the large corrections a long loop
-      // needs as outliers; the first pass lets every loop pull, the consistency check then judges.
-      po.loop_loss_scale = pass == 0 ? 100.0 : 3.0;
-      std::vector<PoseEdge> edges = sequential;
-      edges.insert(edges.end(), loops.begin(), loops.end());
-      optimized = optimizePoseGraph(r.poses, edges, po).poses;
-      std::vector<PoseEdge> kept;
-      for (const PoseEdge& e : loops) {
-        const PoseError d = poseError(optimized[e.from].inverse() * optimized[e.to], e.T_from_to);
-        if (d.trans < o.loop_consistency_translation && d.rot < degToRad(o.loop_consistency_rotation_deg))
-          kept.push_back(e);
-      }
-      const bool stable = kept.size() == loops.size();
-      loops = std::move(kept);
-      if (stable) break;
-    }
-    r.loops = loops.size();
-    r.loop_edges = loops;
-    if (loops.empty()) break;
-    r.poses = optimized;
+// Refines the scan on the submap from each start; the refined pose most returns agree with, among
+// those at least `min_inliers` of the returns agree with and that moved less than `max_shift` metres
+// (and their start's rotation bound). A later start must beat an earlier one by more than `margin`
+// of the returns: starts come in order of belief, and along a featureless corridor every start
+// holds about as many returns.
+std::optional<Refined> refineBest(const PointMap& submap, const ScanPoints& scan, const std::vector<Start>& starts,
+                                  double max_shift, double min_inliers, double margin, const PointMatchOptions& options,
+                                  const std::optional<PosePrior>& prior) {
+  std::optional<Refined> best;
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const Start& s = starts[i];
+    // A start next to an earlier one ends where that one did.
+    const auto same = [&](const Start& e) {
+      return std::hypot(e.T.x - s.T.x, e.T.y - s.T.y) < 0.01 && std::abs(wrapAngle(e.T.theta - s.T.theta)) < 0.002;
+    };
+    if (std::any_of(starts.begin(), starts.begin() + static_cast<long>(i), same)) continue;
+    const PointMatchResult pm = matchScanToMap(submap, scan, s.T, options, prior);
+    if (!pm.ok || pm.inlier_fraction < min_inliers) continue;
+    if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= max_shift ||
+        std::abs(wrapAngle(pm.T_map_scan.theta - s.T.theta)) >= s.max_rotation)
+      continue;
+    if (!best || static_cast<double>(pm.inliers) > static_cast<double>(best->inliers) + margin * static_cast<double>(scan.size()))
+      best = Refined{pm.T_map_scan, pm.inliers, pm.hessian};
   }
+  return best;
 }
 
 }  // namespace
@@ -138,6 +88,10 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
   for (const auto& s : log.scans) out.maps.push_back(laser::extractPartialMap(s.scan, options.extraction));
   out.poses.assign(n, Pose2());
   out.fallback.assign(n, false);
+  out.step_hessian.assign(n, Eigen::Matrix3d::Zero());
+  std::vector<ScanPoints> points;
+  points.reserve(n);
+  for (const PartialMap& m : out.maps) points.push_back(scanPoints(m.free_space));
 
   for (std::size_t k = 1; k < n; ++k) {
     // The local map: the last scans' segments in the frame of scan k-1, with scan k-1's free space.
@@ -180,15 +134,61 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
       if (free.found && free.measure_fraction > r.measure_fraction) r = free;
     }
     Pose2 motion = r.T_1_2;
+    bool fell_back = false;
     if (!r.found || r.measure_fraction < options.min_measure_fraction) {
       motion = fallback_motion;
+      fell_back = true;
+    }
+    if (options.submap) {
+      const std::size_t first_p = k > options.submap_scans ? k - options.submap_scans : 0;
+      std::vector<ScanPoints> around;
+      for (std::size_t j = first_p; j < k; ++j) around.push_back(points[j].transformed(to_prev * out.poses[j]));
+      const PointMap submap(around, options.point_map);
+      std::optional<PosePrior> odometry;
+      if (measured_prior && options.odometry_sigma_translation > 0)
+        odometry = PosePrior{prior->T_1_2, options.odometry_sigma_translation, degToRad(options.odometry_sigma_rotation_deg)};
+      const double prior_rotation = degToRad(options.prior_max_rotation_deg);
+      // From the segment pose and from the prior: where the segments went to a wrong basin (a
+      // corridor one door off) the prior's basin often holds the points better.
+      std::vector<Start> starts;
+      if (!fell_back) starts.push_back({motion, options.submap_max_shift / 10});
+      if (prior) starts.push_back({prior->T_1_2, prior_rotation});
+      std::optional<Refined> best = refineBest(submap, points[k], starts, options.submap_max_shift, options.submap_min_inliers,
+                                               measured_prior ? options.submap_odometry_margin : options.submap_guess_margin,
+                                               options.point_match, odometry);
+      if (!best && prior && options.recovery) {
+        // Neither basin holds the scan: the prior is further off than its gate (csail's odometry
+        // turns up to 30 degrees wrong). Wider: the segments within a wide gate, and the prior turned.
+        starts.clear();
+        Prior wide = *prior;
+        wide.max_translation = options.recovery_gate_translation;
+        wide.max_rotation = degToRad(options.recovery_gate_rotation_deg);
+        const MatchResult w = matcher.match(local, out.maps[k], wide);
+        if (w.found) starts.push_back({w.T_1_2, options.submap_max_shift / 10});
+        const double step = degToRad(options.recovery_rotation_step_deg);
+        for (double a = step; a <= degToRad(options.recovery_max_rotation_deg) + 1e-9; a += step)
+          for (double sign : {1.0, -1.0}) starts.push_back({prior->T_1_2 * Pose2(0, 0, sign * a), prior_rotation});
+        best = refineBest(submap, points[k], starts, options.submap_max_shift, options.recovery_min_inliers, 0.0,
+                          options.point_match, std::nullopt);
+      }
+      if (best) motion = best->T, fell_back = false, out.step_hessian[k] = best->hessian;
+    }
+    if (fell_back) {
       out.fallback[k] = true;
       ++out.fallbacks;
     }
     out.poses[k] = out.poses[k - 1] * motion;
     if (progress) progress(k + 1, n);
   }
-  if (options.loop_closure) closeLoops(matcher, options, out);
+  if (options.loop_closure) {
+    LoopClosureResult lc = closeLoops({out.maps, points, out.fallback, out.step_hessian}, out.poses, matcher, options.loops,
+                                      options.point_map, options.point_match, options.threads);
+    out.poses = std::move(lc.poses);
+    out.loop_edges = std::move(lc.loop_edges);
+    out.loops = out.loop_edges.size();
+    out.loops_tried = lc.tried;
+    out.loops_relocalized = lc.relocalized;
+  }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

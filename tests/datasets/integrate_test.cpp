@@ -1,8 +1,10 @@
 // Batch integration (issue 3, protocol P3) on selfloc's simulated office and on the real Radish logs.
 // Release only (the dataset label): a whole log is too slow for the sanitizer pass. Floors sit a
-// little beyond what was measured on 2026-12-12 (README), so a regression fails.
+// little beyond what was measured on 2026-12-12 (README; scan-to-submap refinement, relocalized loops
+// and covariance-weighted pose graph), so a regression fails.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -36,7 +38,7 @@ TEST(IntegrateSimulated, OfficeWithoutOdometryBelowFiveCentimetres) {
   const IntegrationResult r = integrateLog(log, o);
   const AlignedErrors e = errorsOf(log, r);
   EXPECT_EQ(r.odometry_intervals, 0u);
-  EXPECT_LT(e.ate_rmse_m, 0.05);  // measured 0.013 m
+  EXPECT_LT(e.ate_rmse_m, 0.05);  // measured 0.008 m
   EXPECT_GT(r.loops, 0u);
 }
 
@@ -62,6 +64,25 @@ TEST(IntegrateSimulated, DoorsChangingBetweenPassesCauseNoWrongMatch) {
   }
 }
 
+// The result is the same at every thread count: the matcher's reduction, the localizer and the pose
+// graph are deterministic, and everything else runs in order.
+TEST(IntegrateSimulated, SameResultAtEveryThreadCount) {
+  const laser::CarmenLog log = laser::readCarmenLog(std::string(SELFLOC_DATA_DIR) + "/office.log");
+  IntegrateOptions o;
+  o.threads = 1;
+  const IntegrationResult one = integrateLog(log, o);
+  o.threads = 2;
+  const IntegrationResult two = integrateLog(log, o);
+  ASSERT_EQ(one.poses.size(), two.poses.size());
+  for (std::size_t k = 0; k < one.poses.size(); ++k) {
+    EXPECT_EQ(one.poses[k].x, two.poses[k].x) << k;
+    EXPECT_EQ(one.poses[k].y, two.poses[k].y) << k;
+    EXPECT_EQ(one.poses[k].theta, two.poses[k].theta) << k;
+  }
+  EXPECT_EQ(one.loops, two.loops);
+  EXPECT_EQ(one.fallbacks, two.fallbacks);
+}
+
 struct RealFloor {
   const char* dataset;
   double max_ate_m, max_rpe_trans_m, max_rpe_rot_deg, min_free_iou;
@@ -71,7 +92,9 @@ class IntegrateReal : public ::testing::TestWithParam<RealFloor> {};
 
 TEST_P(IntegrateReal, ErrorsAndMapWithinFloors) {
   const RealFloor f = GetParam();
-  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/" + f.dataset + "-corrected.log.gz";
+  std::string name = f.dataset;  // test names cannot hold '-'
+  std::replace(name.begin(), name.end(), '_', '-');
+  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
   if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
   const laser::CarmenLog log = laser::readCarmenLog(path);
   const IntegrationResult r = integrateLog(log, IntegrateOptions{});
@@ -82,10 +105,14 @@ TEST_P(IntegrateReal, ErrorsAndMapWithinFloors) {
   EXPECT_GT(*rep.map_free_iou, f.min_free_iou);
 }
 
+// Issue 3's targets are ATE 0.10 m on intel and aces; csail, freiburg-101 and fhw guard the rest.
 INSTANTIATE_TEST_SUITE_P(
     Radish, IntegrateReal,
-    ::testing::Values(RealFloor{"intel", 3.0, 0.07, 1.0, 0.58},   // measured 2.66 m, 0.055 m, 0.77 deg, 0.613
-                      RealFloor{"aces", 0.6, 0.08, 0.7, 0.74}),   // measured 0.42 m, 0.065 m, 0.56 deg, 0.775
+    ::testing::Values(RealFloor{"intel", 0.08, 0.040, 0.62, 0.90},         // measured 0.064 m, 0.036 m, 0.55 deg, 0.934
+                      RealFloor{"aces", 0.10, 0.053, 0.40, 0.89},          // measured 0.090 m, 0.048 m, 0.33 deg, 0.925
+                      RealFloor{"csail", 0.15, 0.047, 1.25, 0.82},         // measured 0.102 m, 0.041 m, 1.08 deg, 0.869
+                      RealFloor{"freiburg_101", 0.075, 0.047, 0.31, 0.87},  // measured 0.061 m, 0.043 m, 0.27 deg, 0.900
+                      RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88}),          // measured 0.140 m, 0.052 m, 0.43 deg, 0.916
     [](const auto& info) { return std::string(info.param.dataset); });
 
 // Killing a run at any moment leaves no partial output: every file under its final name is the

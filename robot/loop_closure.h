@@ -1,0 +1,99 @@
+#pragma once
+// Loop closure of a batch integration (issue 3): edges between a scan and older scans of the same
+// place, found two ways, verified on the raw returns, and optimized with the sequential edges in a
+// pose graph (Ceres).
+//  - Near the estimate: the older scans within a radius of the current estimate, matched with the
+//    estimate as the prior (corners, then points). Cheap, and enough while the drift is small.
+//  - Anywhere: the scan and its neighbours are relocalized with no prior in the merged segment map
+//    of the older scans (engine/voting_localizer.h); the older scan nearest the answer is the
+//    candidate. This finds the loops the drift has carried out of any radius.
+// Every candidate is refined point-to-line on the returns of the older scans around it
+// (engine/point_map.h) and kept only if most returns agree, few fall into space those scans saw empty,
+// and the correction is plausible for the distance travelled since. Loops the optimized graph still
+// disagrees with are dropped and the graph is optimized again without them.
+#include <cstddef>
+#include <vector>
+
+#include "engine/matcher.h"
+#include "engine/point_map.h"
+#include "engine/pose_graph.h"
+#include "engine/pose_graph_covariance.h"
+#include "engine/voting_localizer.h"
+
+namespace selfloc {
+
+struct LoopClosureOptions {
+  // Candidates: every `stride`-th scan is a loop end; older scans at least `min_gap` scans back (and
+  // that far apart from each other) within `radius` metres of it on the estimate, the nearest
+  // `candidates` of them.
+  std::size_t stride = 2;
+  std::size_t min_gap = 30;
+  std::size_t candidates = 3;
+  double radius = 4.0;
+  // The estimate as the corner matcher's prior, gated to this (metres, degrees).
+  double gate_translation = 1.5;
+  double gate_rotation_deg = 30;
+  // Relocalization with no prior, in the first round, every `relocalize_stride`-th loop end (0: never)
+  // that found no loop near the estimate: scans k - relocalize_half .. k + relocalize_half placed by the estimate, in the merged
+  // segments of the scans older than min_gap, rebuilt every `relocalize_rebuild` scans. The answer
+  // must land within `relocalize_radius` metres of an older scan.
+  std::size_t relocalize_stride = 4;
+  std::size_t relocalize_half = 1;
+  std::size_t relocalize_rebuild = 50;
+  double relocalize_radius = 2.0;
+  LocalizerOptions localizer;  // threads: the integration's
+  // Verification on the returns of the older scans j - submap_half .. j + submap_half: at least
+  // `min_point_inliers` of the new scan's returns agree (PointMatchOptions::inlier_distance), at
+  // most `max_free_conflict` of them lie deeper than `free_margin` metres in space those scans saw
+  // empty, and the refinement moves the candidate by at most `max_refine_shift` metres (and a tenth
+  // of it in radians).
+  std::size_t submap_half = 3;
+  double min_point_inliers = 0.5;
+  double max_free_conflict = 0.08;
+  double free_margin = 0.2;
+  double max_refine_shift = 0.3;
+  // The correction a loop applies to the estimate must be below max_correction + drift_per_metre *
+  // (path length between the two scans), metres.
+  double max_correction = 0.3;
+  double drift_per_metre = 0.05;
+  // Detection on the optimized estimate and optimization alternate this many times.
+  int rounds = 2;
+  // Edge covariances from the point refinement's Hessian (engine/pose_graph_covariance.h), each
+  // return's distance to its line counted with `point_sigma` metres, each direction's standard
+  // deviation between the min and max below (metres, radians). Off, or for an edge without a
+  // refinement, the fixed sigmas after them.
+  bool covariance_from_points = true;
+  double point_sigma = 0.1;
+  double min_sigma_translation = 0.01, min_sigma_rotation = 0.002;
+  double max_sigma_translation = 0.3, max_sigma_rotation = 0.05;
+  // Edge weights (standard deviations): sequential matches, sequential fallbacks (a guess), loops.
+  double sequential_sigma_translation = 0.05, sequential_sigma_rotation = 0.01;
+  double fallback_sigma_translation = 0.3, fallback_sigma_rotation = 0.1;
+  double loop_sigma_translation = 0.1, loop_sigma_rotation = 0.03;
+  // After optimizing, a loop edge the graph disagrees with by more than this is dropped.
+  double consistency_translation = 0.3;  // metres
+  double consistency_rotation_deg = 3.0;
+  void validate() const;  // throws InvalidArgument
+};
+
+struct LoopClosureInput {
+  const std::vector<PartialMap>& maps;     // per scan, own frame
+  const std::vector<ScanPoints>& points;   // per scan, own frame
+  const std::vector<bool>& fallback;       // per scan: the sequential step kept its prior
+  const std::vector<Eigen::Matrix3d>& step_hessian;  // per scan: IntegrationResult::step_hessian
+};
+
+struct LoopClosureResult {
+  std::vector<Pose2> poses;          // optimized (the input poses when no loop survived)
+  std::vector<CovarianceEdge> loop_edges;  // the loop edges of the final graph
+  std::size_t tried = 0;             // candidates verified
+  std::size_t relocalized = 0;       // of which proposed by relocalization
+};
+
+// Closes loops over `poses` (world frame, one per scan). `matcher` integrates the candidates' segment
+// maps; `threads` is given to the localizer and the pose graph.
+LoopClosureResult closeLoops(const LoopClosureInput& input, std::vector<Pose2> poses, const Matcher& matcher,
+                             const LoopClosureOptions& options, const PointMapOptions& point_map,
+                             const PointMatchOptions& point_match, int threads);
+
+}  // namespace selfloc

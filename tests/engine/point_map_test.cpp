@@ -1,0 +1,122 @@
+#include "engine/point_map.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+
+#include "engine/error.h"
+#include "test_maps.h"
+
+namespace selfloc {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// The free space a 361-ray, 180-degree laser at `pose` (world frame) sees among `walls` (both faces
+// of every wall reflect), in the frame of that pose.
+FreeSpace castFreeSpace(const std::vector<Segment>& walls, const Pose2& pose) {
+  FreeSpace f;
+  f.angle_min = -kPi / 2;
+  f.angle_increment = kPi / 360;
+  f.range.assign(361, 0.0f);
+  for (int k = 0; k <= 360; ++k) {
+    const double a = pose.theta + f.angle_min + k * f.angle_increment;
+    const Vec2 o = pose.translation(), d(std::cos(a), std::sin(a));
+    double best = 1e9;
+    for (const Segment& s : walls) {
+      const Vec2 e = s.b - s.a;
+      const double den = d.x() * e.y() - d.y() * e.x();
+      if (std::abs(den) < 1e-12) continue;
+      const Vec2 w = s.a - o;
+      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
+      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
+      if (t > 1e-9 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    if (best < 30) f.range[k] = static_cast<float>(best);
+  }
+  return f;
+}
+
+// The returns of a scan taken at `pose`, in the world frame.
+ScanPoints worldPoints(const std::vector<Segment>& walls, const Pose2& pose) {
+  return scanPoints(castFreeSpace(walls, pose)).transformed(pose);
+}
+
+TEST(PointMap, ScanPointsFaceTheirSensor) {
+  const ScanPoints s = scanPoints(castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0.2)));
+  ASSERT_GT(s.size(), 300u);
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    EXPECT_NEAR(s.view[k].norm(), 1.0, 1e-9);
+    EXPECT_NEAR(s.view[k].dot(-s.points[k].normalized()), 1.0, 1e-9);  // the sensor is the frame's origin
+  }
+}
+
+// Two scans make the map; a third, started 0.2 m and 4 degrees off, lands on the truth.
+TEST(PointMap, RegistersAScanFromAPerturbedStart) {
+  const auto room = testing::irregularRoom();
+  const PointMap map({worldPoints(room, Pose2(1, 1, 0.3)), worldPoints(room, Pose2(5, 1, 2.0))});
+  const Pose2 truth(3.0, 3.5, -0.4);
+  const ScanPoints scan = scanPoints(castFreeSpace(room, truth));
+  const PointMatchResult r = matchScanToMap(map, scan, Pose2(0.15, -0.12, degToRad(4)) * truth);
+  ASSERT_TRUE(r.ok);
+  const PoseError e = poseError(truth, r.T_map_scan);
+  EXPECT_LT(e.trans, 0.005);
+  EXPECT_LT(e.rot, degToRad(0.1));
+  EXPECT_GT(r.inlier_fraction, 0.8);
+  EXPECT_EQ(pointMapInliers(map, scan, r.T_map_scan, 0.05), r.inliers);
+  EXPECT_LT(pointMapInliers(map, scan, Pose2(0.3, 0, 0) * truth, 0.05), r.inliers);
+  // The Hessian is that of a scene that fixes every direction.
+  EXPECT_GT(r.hessian.determinant(), 0.0);
+}
+
+// A thin wall seen from its two sides: the returns of one side never pair with the other side's.
+TEST(PointMap, TheTwoFacesOfAWallAreNotMatched) {
+  const std::vector<Segment> wall = {{{0, -3}, {0, 3}}};
+  const PointMap map({worldPoints(wall, Pose2(-2, 0, 0))});  // seen from x < 0
+  const Vec2 on_wall(0.0, 0.5);
+  EXPECT_GE(map.nearest(on_wall, Vec2(-1, 0), 0.2, true), 0);  // facing the same way
+  EXPECT_EQ(map.nearest(on_wall, Vec2(1, 0), 0.2, true), -1);  // facing the other way
+  EXPECT_EQ(map.nearest(on_wall, Vec2(1, 0), 0.2, false), -1);
+}
+
+// A bare corridor leaves the position along it open: the returns fix the side and the heading and
+// keep x where it started; a prior decides x.
+TEST(PointMap, BareCorridorTakesThePositionAlongItFromThePrior) {
+  const std::vector<Segment> corridor = {{{-30, 0}, {30, 0}}, {{30, 2}, {-30, 2}}};
+  const PointMap map({worldPoints(corridor, Pose2(0, 1, 0))});
+  const Pose2 truth(0.5, 1.0, 0.0);
+  const ScanPoints scan = scanPoints(castFreeSpace(corridor, truth));
+  const Pose2 start(0.8, 1.1, degToRad(2));
+  const PointMatchResult free = matchScanToMap(map, scan, start);
+  ASSERT_TRUE(free.ok);
+  EXPECT_NEAR(free.T_map_scan.y, 1.0, 0.005);
+  EXPECT_NEAR(free.T_map_scan.theta, 0.0, degToRad(0.1));
+  EXPECT_NEAR(free.T_map_scan.x, 0.8, 0.02);
+  const PointMatchResult held = matchScanToMap(map, scan, start, {}, PosePrior{Pose2(0.55, 1.3, 0.1), 0.1, 0.1});
+  ASSERT_TRUE(held.ok);
+  EXPECT_NEAR(held.T_map_scan.x, 0.55, 0.01);  // x from the prior ...
+  EXPECT_NEAR(held.T_map_scan.y, 1.0, 0.005);  // ... the rest from the returns
+  EXPECT_NEAR(held.T_map_scan.theta, 0.0, degToRad(0.1));
+  // The Hessian says so: nothing along x.
+  EXPECT_LT(free.hessian(0, 0), 1e-6 * free.hessian(1, 1));
+}
+
+TEST(PointMap, TooFewPointsIsNotOk) {
+  const PointMap empty(std::vector<ScanPoints>{});
+  const ScanPoints scan = scanPoints(castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0)));
+  const PointMatchResult r = matchScanToMap(empty, scan, Pose2(0.1, 0, 0));
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.T_map_scan.x, 0.1);
+}
+
+TEST(PointMap, BadOptionsAreAnError) {
+  PointMapOptions m;
+  m.voxel = 0;
+  EXPECT_THROW(m.validate(), InvalidArgument);
+  PointMatchOptions o;
+  o.point_sigma = -1;
+  EXPECT_THROW(o.validate(), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace selfloc
