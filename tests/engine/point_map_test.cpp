@@ -10,40 +10,14 @@
 namespace selfloc {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
-// The free space a 361-ray, 180-degree laser at `pose` (world frame) sees among `walls` (both faces
-// of every wall reflect), in the frame of that pose.
-FreeSpace castFreeSpace(const std::vector<Segment>& walls, const Pose2& pose) {
-  FreeSpace f;
-  f.angle_min = -kPi / 2;
-  f.angle_increment = kPi / 360;
-  f.range.assign(361, 0.0f);
-  for (int k = 0; k <= 360; ++k) {
-    const double a = pose.theta + f.angle_min + k * f.angle_increment;
-    const Vec2 o = pose.translation(), d(std::cos(a), std::sin(a));
-    double best = 1e9;
-    for (const Segment& s : walls) {
-      const Vec2 e = s.b - s.a;
-      const double den = d.x() * e.y() - d.y() * e.x();
-      if (std::abs(den) < 1e-12) continue;
-      const Vec2 w = s.a - o;
-      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
-      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
-      if (t > 1e-9 && u >= 0 && u <= 1) best = std::min(best, t);
-    }
-    if (best < 30) f.range[k] = static_cast<float>(best);
-  }
-  return f;
-}
 
 // The returns of a scan taken at `pose`, in the world frame.
 ScanPoints worldPoints(const std::vector<Segment>& walls, const Pose2& pose) {
-  return scanPoints(castFreeSpace(walls, pose)).transformed(pose);
+  return scanPoints(testing::castFreeSpace(walls, pose)).transformed(pose);
 }
 
 TEST(PointMap, ScanPointsFaceTheirSensor) {
-  const ScanPoints s = scanPoints(castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0.2)));
+  const ScanPoints s = scanPoints(testing::castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0.2)));
   ASSERT_GT(s.size(), 300u);
   for (std::size_t k = 0; k < s.size(); ++k) {
     EXPECT_NEAR(s.view[k].norm(), 1.0, 1e-9);
@@ -56,7 +30,7 @@ TEST(PointMap, RegistersAScanFromAPerturbedStart) {
   const auto room = testing::irregularRoom();
   const PointMap map({worldPoints(room, Pose2(1, 1, 0.3)), worldPoints(room, Pose2(5, 1, 2.0))});
   const Pose2 truth(3.0, 3.5, -0.4);
-  const ScanPoints scan = scanPoints(castFreeSpace(room, truth));
+  const ScanPoints scan = scanPoints(testing::castFreeSpace(room, truth));
   const PointMatchResult r = matchScanToMap(map, scan, Pose2(0.15, -0.12, degToRad(4)) * truth);
   ASSERT_TRUE(r.ok);
   const PoseError e = poseError(truth, r.T_map_scan);
@@ -85,7 +59,7 @@ TEST(PointMap, BareCorridorTakesThePositionAlongItFromThePrior) {
   const std::vector<Segment> corridor = {{{-30, 0}, {30, 0}}, {{30, 2}, {-30, 2}}};
   const PointMap map({worldPoints(corridor, Pose2(0, 1, 0))});
   const Pose2 truth(0.5, 1.0, 0.0);
-  const ScanPoints scan = scanPoints(castFreeSpace(corridor, truth));
+  const ScanPoints scan = scanPoints(testing::castFreeSpace(corridor, truth));
   const Pose2 start(0.8, 1.1, degToRad(2));
   const PointMatchResult free = matchScanToMap(map, scan, start);
   ASSERT_TRUE(free.ok);
@@ -103,7 +77,7 @@ TEST(PointMap, BareCorridorTakesThePositionAlongItFromThePrior) {
 
 TEST(PointMap, TooFewPointsIsNotOk) {
   const PointMap empty(std::vector<ScanPoints>{});
-  const ScanPoints scan = scanPoints(castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0)));
+  const ScanPoints scan = scanPoints(testing::castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0)));
   const PointMatchResult r = matchScanToMap(empty, scan, Pose2(0.1, 0, 0));
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.T_map_scan.x, 0.1);

@@ -7,37 +7,11 @@
 namespace selfloc {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
-// The free space a 361-ray, 180-degree laser at `pose` (world frame) sees among `walls`, in the
-// frame of that pose.
-FreeSpace castFreeSpace(const std::vector<Segment>& walls, const Pose2& pose) {
-  FreeSpace f;
-  f.angle_min = -kPi / 2;
-  f.angle_increment = kPi / 360;
-  f.range.assign(361, 0.0f);
-  for (int k = 0; k <= 360; ++k) {
-    const double a = pose.theta + f.angle_min + k * f.angle_increment;
-    const Vec2 o = pose.translation(), d(std::cos(a), std::sin(a));
-    double best = 1e9;
-    for (const Segment& s : walls) {
-      const Vec2 e = s.b - s.a;
-      const double den = d.x() * e.y() - d.y() * e.x();
-      if (std::abs(den) < 1e-12) continue;
-      const Vec2 w = s.a - o;
-      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
-      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
-      if (t > 1e-9 && u >= 0 && u <= 1) best = std::min(best, t);
-    }
-    if (best < 30) f.range[k] = static_cast<float>(best);
-  }
-  return f;
-}
 
 TEST(PointRefinement, RecoversTheTruthFromAPerturbedStart) {
   const auto room = testing::irregularRoom();
   const Pose2 g1(1.0, 1.0, 0.3), g2(3.0, 3.5, -0.4);
-  const PointSet a(castFreeSpace(room, g1), 0.25, 0.4), b(castFreeSpace(room, g2), 0.25, 0.4);
+  const PointSet a(testing::castFreeSpace(room, g1), 0.25, 0.4), b(testing::castFreeSpace(room, g2), 0.25, 0.4);
   const Pose2 truth = relativePose(g1, g2);
   const PointRefineResult r = refineOnPoints(a, b, Pose2(0.15, -0.1, 0.05) * truth);
   ASSERT_TRUE(r.ok);
@@ -57,8 +31,8 @@ TEST(PointRefinement, RecoversTheTruthFromAPerturbedStart) {
 // no more than their spacing), never to the truth 0.3 m away.
 TEST(PointRefinement, BareCorridorLeavesThePositionAlongIt) {
   const std::vector<Segment> corridor = {{{-20, 0}, {20, 0}}, {{20, 2}, {-20, 2}}};
-  const PointSet a(castFreeSpace(corridor, Pose2(0, 1, 0)), 0.25, 0.4);
-  const PointSet b(castFreeSpace(corridor, Pose2(1, 1, 0)), 0.25, 0.4);
+  const PointSet a(testing::castFreeSpace(corridor, Pose2(0, 1, 0)), 0.25, 0.4);
+  const PointSet b(testing::castFreeSpace(corridor, Pose2(1, 1, 0)), 0.25, 0.4);
   const Pose2 start(0.7, 0.05, 0.02);
   const PointRefineResult r = refineOnPoints(a, b, start);
   if (r.ok) {
@@ -75,8 +49,8 @@ TEST(PointRefinement, BareCorridorLeavesThePositionAlongIt) {
 TEST(PointRefinement, IsolatedPointsPullTheCorridorPositionToTheTruth) {
   std::vector<Segment> scene = {{{-20, 0}, {20, 0}}, {{20, 2}, {-20, 2}}};
   for (double x : {1.5, 2.3, 3.3, 4.6}) scene.push_back({{x + 0.02, 0.4}, {x - 0.02, 0.4}});
-  const PointSet a(castFreeSpace(scene, Pose2(0, 1, 0)), 0.25, 0.4);
-  const PointSet b(castFreeSpace(scene, Pose2(1, 1, 0)), 0.25, 0.4);
+  const PointSet a(testing::castFreeSpace(scene, Pose2(0, 1, 0)), 0.25, 0.4);
+  const PointSet b(testing::castFreeSpace(scene, Pose2(1, 1, 0)), 0.25, 0.4);
   std::size_t posts = 0;
   for (std::size_t k = 0; k < b.size(); ++k) posts += b.normal(k).isZero() && b.points()[k].y() > -0.61 && b.points()[k].y() < -0.59;
   EXPECT_GE(posts, 3u);  // the posts' returns, 0.6 m right of the robot

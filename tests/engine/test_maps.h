@@ -2,6 +2,9 @@
 // Generated partial maps for engine tests: an irregular set of walls (no symmetry, so the true
 // transform is the only perfect match) and helpers to cut and move them. Segments are directed with
 // the room's inside on their left, as a laser inside the room would see them.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "engine/partial_map.h"
@@ -35,6 +38,31 @@ inline PartialMap mapOf(std::vector<Segment> s) {
   PartialMap m;
   m.segments = std::move(s);
   return m;
+}
+
+// The free space a 361-ray, 180-degree laser at `pose` (world frame) sees among `walls` (both faces
+// of every wall reflect), in the frame of that pose.
+inline FreeSpace castFreeSpace(const std::vector<Segment>& walls, const Pose2& pose) {
+  FreeSpace f;
+  f.angle_min = -std::numbers::pi / 2;
+  f.angle_increment = std::numbers::pi / 360;
+  f.range.assign(361, 0.0f);
+  for (int k = 0; k <= 360; ++k) {
+    const double a = pose.theta + f.angle_min + k * f.angle_increment;
+    const Vec2 o = pose.translation(), d(std::cos(a), std::sin(a));
+    double best = 1e9;
+    for (const Segment& s : walls) {
+      const Vec2 e = s.b - s.a;
+      const double den = d.x() * e.y() - d.y() * e.x();
+      if (std::abs(den) < 1e-12) continue;
+      const Vec2 w = s.a - o;
+      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
+      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
+      if (t > 1e-9 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    if (best < 30) f.range[k] = static_cast<float>(best);
+  }
+  return f;
 }
 
 }  // namespace selfloc::testing
