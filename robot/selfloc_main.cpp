@@ -415,8 +415,10 @@ const CommandSpec kIntegrateSpec{
      kThreads,
      kSkipBad},
     "Each scan is matched onto a local map of the previous ones, with the odometry increment (ODOM\n"
-    "lines) as the prior where the log has it; a match below 30% of the scan's segment length keeps\n"
-    "the prior and counts as a fallback. When the log carries reference poses, report.json holds ATE\n"
+    "lines) as the prior where the log has it, and refined on the points of the last scans; a scan\n"
+    "no match holds keeps the prior and counts as a fallback. Loops are proposed near the estimate\n"
+    "and by relocalization, verified on the points, and closed in a pose graph (Ceres). When the log\n"
+    "carries reference poses, report.json holds ATE\n"
     "and RPE(1 m) against them (P3). Every output is written to a temporary name and renamed."};
 
 int runIntegrate(const Args& a) {
