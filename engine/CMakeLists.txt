@@ -1,5 +1,5 @@
 # selfloc::engine: sensor-independent geometry, candidates, scoring, matching, pose graphs.
-# Eigen + oneTBB; Ceres (pose_graph.cpp and pose_graph_covariance.cpp only, PRIVATE).
+# Eigen + oneTBB; Ceres (pose_graph_covariance.cpp only, PRIVATE).
 add_library(selfloc_engine
   corner.cpp
   free_space.cpp
