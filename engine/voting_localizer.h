@@ -11,7 +11,7 @@
 // P2). The best wins; the runner-up's score says how sure the answer is.
 //
 // Parallel (oneTBB, the localizer's own task_arena): the summation over bands of rows, the climbing
-// over hypotheses and the re-vote over maxima. Each cell adds its hypotheses in hypothesis order and
+// over hypotheses and the re-vote over maxima. Each cell adds its Gaussians in a fixed order and
 // every choice is made by a total order, so the result is identical at every thread count.
 #include <cstddef>
 #include <memory>
