@@ -6,7 +6,9 @@
 #include <sstream>
 
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/partitioner.h>
 
 #include "engine/error.h"
 
@@ -130,23 +132,32 @@ std::vector<ScoredCandidate> Matcher::evaluate(const SegmentIndex& index,
                                                std::span<const Candidate> candidates,
                                                std::size_t top) const {
   if (threads() == 1) return evaluateSerial(index, m2, candidates, options_.test, top);
-  // Two fixed chunks per thread, each keeping its own top list, merged once: on the ~400 candidates
-  // of one scan pair the per-chunk allocations and merges of a parallel_reduce with a grain of 16
-  // cost a tenth of the work (P4 on intel, 2 threads: 1.72x with it, 1.86x with 2 chunks per thread,
-  // 1.83x with 1, 1.80x with 4). The merge is a total order, so the result is the serial one.
+  // Two fixed chunks per thread, each keeping its own top list, merged by the reduction: on the ~400
+  // candidates of one scan pair, the per-chunk allocations and merges of a reduction with a grain of
+  // 16 candidates cost a tenth of the work (P4 on intel, 2 threads: 1.72x with it, 1.86x with 2
+  // chunks per thread, 1.83x with 1, 1.80x with 4). The merge is a total order, so the result is the
+  // serial one whatever the split.
   auto& scratch = *scratch_;
   const std::size_t n = candidates.size();
   const std::size_t chunks = std::min<std::size_t>(n, 2 * static_cast<std::size_t>(threads()));
-  std::vector<std::vector<ScoredCandidate>> parts(chunks);
-  arena_->execute([&] {
-    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-      parts[c] = scoreRange(index, m2, candidates, options_.test, top, c * n / chunks,
-                            (c + 1) * n / chunks, scratch.local());
-    });
-  });
   std::vector<ScoredCandidate> result;
-  for (const auto& p : parts) result.insert(result.end(), p.begin(), p.end());
-  keepTop(result, top);
+  arena_->execute([&] {
+    result = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, chunks, 1), std::vector<ScoredCandidate>{},
+        [&](const tbb::blocked_range<std::size_t>& r, std::vector<ScoredCandidate> acc) {
+          auto part = scoreRange(index, m2, candidates, options_.test, top, r.begin() * n / chunks,
+                                 r.end() * n / chunks, scratch.local());
+          acc.insert(acc.end(), part.begin(), part.end());
+          keepTop(acc, top);
+          return acc;
+        },
+        [&](std::vector<ScoredCandidate> a, const std::vector<ScoredCandidate>& b) {
+          a.insert(a.end(), b.begin(), b.end());
+          keepTop(a, top);
+          return a;
+        },
+        tbb::simple_partitioner());
+  });
   return result;
 }
 
