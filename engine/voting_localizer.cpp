@@ -416,16 +416,22 @@ LocalizationResult VotingLocalizer::localize(const PartialMap& partial,
         const auto& [k, p0] = starts[order[i]];
         // Wide gates pull a pose a few decimetres off into the basin; tight ones may then settle it
         // on the walls it really matches rather than between a wall and a near parallel one, or lose
-        // pairs that held it: the field decides.
+        // pairs that held it: the field decides. A start already on its walls is refined with the
+        // tight gates alone too: the wide ones also match a near parallel wall up to 0.3 m away
+        // (the merged map keeps a second, slightly skewed copy of some long walls), whose pull drags
+        // the pose out of the tight gates' reach (fhw query 201, 3 scans: three such 7-10 m walls;
+        // 0.46 m off after wide then tight, 0.02 m with tight alone, field score 0.84 vs 0.91).
         const RefineResult wide = refineTransform(map_->index, partial.segments, p0, options_.refine, scratch);
         const Pose2 p1 = wide.ok ? wide.T_1_2 : p0;
         const RefineResult tight = refineTransform(map_->index, partial.segments, p1, options_.refine_tight, scratch);
+        const RefineResult direct = refineTransform(map_->index, partial.segments, p0, options_.refine_tight, scratch);
         LocalizationCandidate& c = cands[i];
         c.pose = p1;
         c.likelihood = map_->field.score(fine, p1) * options_.fine_step / length;
-        if (tight.ok) {
-          const double l = map_->field.score(fine, tight.T_1_2) * options_.fine_step / length;
-          if (l > c.likelihood) c.pose = tight.T_1_2, c.likelihood = l;
+        for (const RefineResult* t : {&tight, &direct}) {
+          if (!t->ok) continue;
+          const double l = map_->field.score(fine, t->T_1_2) * options_.fine_step / length;
+          if (l > c.likelihood) c.pose = t->T_1_2, c.likelihood = l;
         }
         c.height = maxima[k].height;
         c.coarse = coarse_score[order[i]];

@@ -71,7 +71,8 @@ struct LocalizerOptions {
   std::size_t conflict_ray_stride = 4;
   double orientation_bin = 0.0872664626;  // radians (5 degrees): histogram of headings at a maximum
   // Each candidate is refined on the segments it matches before it is re-voted, first with wide
-  // gates, then with tight ones.
+  // gates, then with tight ones, and also with the tight ones alone from its start; the refined pose
+  // the likelihood field scores best is kept.
   RefineOptions refine{12, MatchTestOptions{0.1745329252 /* 10 deg */, 0.3, 0.05}, 1e-4, 1e-5};
   RefineOptions refine_tight{8, MatchTestOptions{0.0872664626 /* 5 deg */, 0.1, 0.05}, 1e-4, 1e-5};
   // Eq. 12, per pair of matching segments: K * exp(-|angle1 - angle2| [deg] / K1) *

@@ -48,7 +48,15 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Floor{"intel", 1, 0.94},   // measured 96.7% (88 of 91)
                       Floor{"intel", 3, 0.96},   // measured 98.9% (90 of 91)
                       Floor{"aces", 1, 0.88},    // measured 90.9% (40 of 44)
-                      Floor{"aces", 3, 0.95}),   // measured 97.7% (43 of 44)
+                      Floor{"aces", 3, 0.95},    // measured 97.7% (43 of 44)
+                      Floor{"csail", 1, 0.92},   // measured 95.1% (39 of 41)
+                      Floor{"csail", 3, 0.97},   // measured 100% (41 of 41)
+                      Floor{"fhw", 1, 0.91},     // measured 93.9% (46 of 49)
+                      // measured 98.0% (48 of 49): the one miss, query 61, is scan 61 with scans 57 and
+                      // 59 placed by reference poses taken while the robot spun on the spot (scan 57
+                      // alone fits the map best 9 degrees off its reference), so the partial map does
+                      // not fit the map anywhere near the reference. 97% is issue #4's target.
+                      Floor{"fhw", 3, 0.97}),
     [](const auto& info) {
       return std::string(info.param.dataset) + "_" + std::to_string(info.param.scans_per_query) + "scans";
     });

@@ -46,6 +46,23 @@ TEST(VotingLocalizer, FindsACutOutPartialMapExactly) {
   }
 }
 
+// A wall with a parallel one 0.25 m behind it, facing the same way (a double wall, or two copies of
+// one wall in a merged map): the wide gates match both, so refining with them first drags a pose that
+// starts on the wall halfway to the other one, where the tight gates then match neither. The start
+// refined with the tight gates alone stays on the wall, and the field must get to choose it.
+TEST(VotingLocalizer, ANearParallelWallDoesNotDragAnExactStart) {
+  std::vector<Segment> map = floorMap();
+  map.push_back({{0, -0.25}, {6, -0.25}});
+  const VotingLocalizer loc(map);
+  for (const Pose2& truth : {Pose2(1.5, 1.2, 0.4), Pose2(3.0, 4.0, kPi)}) {
+    const LocalizationResult r = loc.localize(viewFrom(truth, {0, 1, 7}));
+    ASSERT_TRUE(r.found);
+    const PoseError e = poseError(truth, r.pose);
+    EXPECT_LT(e.trans, 1e-6) << truth.x << " " << truth.y;
+    EXPECT_LT(e.rot, 1e-6);
+  }
+}
+
 TEST(VotingLocalizer, SymmetricRoomGivesTwoEqualMaxima) {
   // A rectangle is the same room turned by half a turn about its centre: two places explain any
   // view of it equally, and the confidence must say so.
