@@ -438,7 +438,9 @@ LocalizationResult VotingLocalizer::localize(const PartialMap& partial,
         c.segment_vote = segmentVote(map_->index, partial.segments, c.pose, options_, scratch, &c.pairs);
         c.conflict = map_->field.rayConflict(partial.free_space, c.pose, options_.conflict_margin,
                                              options_.conflict_ray_stride);
-        c.score = c.likelihood - options_.conflict_weight * c.conflict;
+        c.score = options_.decide == LocalizerDecision::SegmentVote
+                      ? c.segment_vote
+                      : c.likelihood - options_.conflict_weight * c.conflict;
       }
     });
   });

@@ -27,6 +27,11 @@
 
 namespace selfloc {
 
+// What decides among the re-voted candidates: the map's likelihood field (the default: it picked the
+// right place more often on every shared log, README P2), or the paper's own vote, the sum of eq. 12
+// over the segment pairs a candidate makes match.
+enum class LocalizerDecision { Likelihood, SegmentVote };
+
 struct LocalizerOptions {
   // Corners of the complete map are walls that meet: their lines must cross within this of both
   // segments (metres). Corners of the partial map may be virtual (a crossing out of sight, as in
@@ -87,6 +92,7 @@ struct LocalizerOptions {
   // best candidate farther than this from the winner.
   double distinct_translation = 0.5;
   double distinct_rotation = 0.1745329252;  // 10 degrees
+  LocalizerDecision decide = LocalizerDecision::Likelihood;
   int threads = 0;  // 0: all cores (oneTBB default)
   void validate() const;
 };
@@ -127,7 +133,7 @@ struct LocalizationCandidate {
   double coarse = 0.0;        // likelihood-field score before refinement (coarse samples)
   double likelihood = 0.0;    // after refinement, fine samples, per metre of partial map
   double conflict = 0.0;      // fraction of the partial map's rays that pass through a map wall
-  double score = 0.0;      // likelihood - conflict_weight * conflict: what decides
+  double score = 0.0;      // what decides: likelihood - conflict_weight * conflict, or segment_vote
   std::size_t pairs = 0;   // matching segment pairs
 };
 

@@ -21,6 +21,16 @@ MapSource parseMapSource(const std::string& s) {
 
 std::string mapSourceName(MapSource m) { return m == MapSource::Segments ? "segments" : "grid"; }
 
+LocalizerDecision parseDecision(const std::string& s) {
+  if (s == "likelihood") return LocalizerDecision::Likelihood;
+  if (s == "eq12") return LocalizerDecision::SegmentVote;
+  throw InvalidArgument("unknown decision '" + s + "' (likelihood or eq12)");
+}
+
+std::string decisionName(LocalizerDecision d) {
+  return d == LocalizerDecision::Likelihood ? "likelihood" : "eq12";
+}
+
 CompleteMap buildCompleteMap(const laser::CarmenLog& log,
                              const laser::SegmentExtractionOptions& extraction, MapSource source) {
   CompleteMap map;
@@ -63,6 +73,7 @@ RelocalizeReport runRelocalize(const laser::CarmenLog& log, const RelocalizeOpti
   const auto t_map = Clock::now();
   CompleteMap map = buildCompleteMap(log, options.extraction, options.map);
   report.map = mapSourceName(options.map);
+  report.decide = decisionName(options.localizer.decide);
   report.map_raw_segments = map.raw_segments.size();
   report.map_segments = map.segments.size();
   report.map_cells = static_cast<std::size_t>(map.grid.width() * map.grid.height());
@@ -134,6 +145,7 @@ std::string relocalizeJson(const RelocalizeReport& r) {
       .field("protocol", "P2 relocalize")
       .field("dataset", r.dataset)
       .field("map", r.map)
+      .field("decide", r.decide)
       .field("queries", s.queries)
       .field("scans_per_query", r.scans_per_query)
       .field("threads", r.threads)

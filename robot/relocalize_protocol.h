@@ -19,6 +19,8 @@ namespace selfloc {
 enum class MapSource { Segments, Grid };
 MapSource parseMapSource(const std::string& s);  // "segments" | "grid"
 std::string mapSourceName(MapSource m);
+LocalizerDecision parseDecision(const std::string& s);  // "likelihood" | "eq12"
+std::string decisionName(LocalizerDecision d);
 
 struct RelocalizeOptions {
   MapSource map = MapSource::Segments;
@@ -70,6 +72,7 @@ struct RelocalizeSummary {
 struct RelocalizeReport {
   std::string dataset;
   std::string map = "segments";
+  std::string decide = "likelihood";
   std::size_t scans_per_query = 1;
   int threads = 1;
   std::size_t map_raw_segments = 0, map_segments = 0, map_corners = 0;

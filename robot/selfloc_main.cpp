@@ -197,6 +197,10 @@ int runPairsCommand(const Args& a) {
 }
 
 // ---- localize ----
+const cli::OptionSpec kDecide{"decide", "likelihood|eq12",
+                         "what picks the answer: the map's likelihood field, or the paper's vote (eq. 12)",
+                         "likelihood"};
+
 const CommandSpec kLocalizeSpec{
     "localize", "MAP LOG I",
     "Localizes scan I of a log in a complete map with no prior, by hypothesis voting (paper\n"
@@ -204,6 +208,7 @@ const CommandSpec kLocalizeSpec{
     {"MAP", "LOG", "I"},
     {{"with", "J,K,..", "more scans of the log placed around scan I (by their odometry, or --place)", ""},
      {"place", "odom|reference", "how the --with scans are placed relative to scan I", "odom"},
+     kDecide,
      kThreads,
      {"svg", "FILE", "draw the map and the partial map at the pose found (SVG)", ""},
      {"json", "FILE", "also write the result as JSON", ""},
@@ -227,6 +232,7 @@ int runLocalize(const Args& a) {
   if (map.empty()) throw InvalidArgument(a.positional(0) + ": the map has no wall segment to match against");
   LocalizerOptions lo;
   lo.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));
+  lo.decide = parseDecision(a.get("decide"));
   const VotingLocalizer localizer(map, lo);
   const double map_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_map).count();
   const auto log = readLog(a, a.positional(1));
@@ -251,7 +257,11 @@ int runLocalize(const Args& a) {
   } else {
     std::printf("pose        x=%.4f m  y=%.4f m  theta=%.3f deg (scan %zu's robot in the map frame)\n", r.pose.x,
                 r.pose.y, radToDeg(r.pose.theta), i);
-    std::printf("score       %.3f (fraction of the partial map on the map's walls)\n", r.score);
+    if (lo.decide == LocalizerDecision::SegmentVote)
+      std::printf("score       %.3f (eq. 12 summed over the matching segment pairs)\n", r.score);
+    else
+      std::printf("score       %.3f (fraction of the partial map on the map's walls, less %.1f x the fraction of "
+                  "its rays through a wall)\n", r.score, lo.conflict_weight);
     std::printf("runner-up   x=%.4f m  y=%.4f m  theta=%.3f deg  score %.3f\n", r.runner_up.x, r.runner_up.y,
                 radToDeg(r.runner_up.theta), r.runner_up_score);
     std::printf("confidence  %.3f\n", r.confidence);
@@ -285,6 +295,7 @@ int runLocalize(const Args& a) {
         .field("runner_up_theta", r.runner_up.theta)
         .field("runner_up_score", r.runner_up_score)
         .field("confidence", r.confidence)
+        .field("decide", decisionName(lo.decide))
         .field("hypotheses", r.hypotheses)
         .field("ms", ms)
         .field("threads", localizer.threads())
@@ -303,6 +314,7 @@ const CommandSpec kRelocalizeSpec{
     {"LOG"},
     {{"scans", "1|3", "scans per query: scan i alone, or scans i, i-2, i-4 placed by reference", "1"},
      {"map", "segments|grid", "complete map: the even scans' segments merged, or vectorized from their vote grid", "segments"},
+     kDecide,
      kThreads,
      {"json", "FILE", "also write the figures (and every query) as JSON", ""},
      {"limit", "N", "only the first N queries (0: all)", "0"},
@@ -316,6 +328,7 @@ int runRelocalizeCommand(const Args& a) {
   const auto log = readLog(a, a.positional(0));
   RelocalizeOptions o;
   o.map = parseMapSource(a.get("map"));
+  o.localizer.decide = parseDecision(a.get("decide"));
   o.scans_per_query = static_cast<std::size_t>(intOption(a, "scans", 1, 3));
   if (o.scans_per_query == 2) throw InvalidArgument("--scans must be 1 or 3");
   o.threads = static_cast<int>(intOption(a, "threads", 0, std::numeric_limits<int>::max()));

@@ -46,6 +46,29 @@ TEST(VotingLocalizer, FindsACutOutPartialMapExactly) {
   }
 }
 
+// The paper's decision: the candidate with the greatest eq. 12 vote wins, and on a clean cut-out view
+// that is the true pose too.
+TEST(VotingLocalizer, TheEq12DecisionFindsACutOutPartialMapExactly) {
+  LocalizerOptions o;
+  o.decide = LocalizerDecision::SegmentVote;
+  const VotingLocalizer loc(floorMap(), o);
+  for (const Pose2& truth : {Pose2(1.5, 1.2, 0.4), Pose2(5.0, 3.5, -2.5), Pose2(3.0, 4.0, kPi)}) {
+    std::vector<LocalizationCandidate> all;
+    const LocalizationResult r = loc.localize(viewFrom(truth, {0, 1, 2, 3, 4, 9, 10}), &all);
+    ASSERT_TRUE(r.found);
+    const PoseError e = poseError(truth, r.pose);
+    EXPECT_LT(e.trans, 1e-6) << truth.x << " " << truth.y;
+    EXPECT_LT(e.rot, 1e-6);
+    ASSERT_FALSE(all.empty());
+    for (const auto& c : all) {
+      EXPECT_EQ(c.score, c.segment_vote);
+      EXPECT_LE(c.segment_vote, all[0].segment_vote);
+    }
+    EXPECT_EQ(r.score, all[0].segment_vote);
+    EXPECT_GT(r.score, 0.0);
+  }
+}
+
 // A wall with a parallel one 0.25 m behind it, facing the same way (a double wall, or two copies of
 // one wall in a merged map): the wide gates match both, so refining with them first drags a pose that
 // starts on the wall halfway to the other one, where the tight gates then match neither. The start

@@ -553,6 +553,13 @@ TEST_F(Cli, RelocalizeRunsP2AndWritesJson) {
   EXPECT_FALSE(fs::exists(json + ".tmp"));
   expectError("relocalize " + quote(kOfficeLog) + " --scans 2", "--scans must be 1 or 3");
   expectError("relocalize " + quote(kOfficeLog) + " --map pgm", "unknown map source 'pgm'");
+  expectError("relocalize " + quote(kOfficeLog) + " --decide votes", "unknown decision 'votes'");
+  // The paper's decision by eq. 12: reported as such, and it still places the office's scans.
+  const Result e = run("relocalize " + quote(kOfficeLog) + " --limit 6 --decide eq12 --json " + quote(json));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const std::string eq12 = readFile(json);
+  EXPECT_NE(eq12.find("\"decide\": \"eq12\""), std::string::npos) << eq12.substr(0, 300);
+  EXPECT_NE(doc.find("\"decide\": \"likelihood\""), std::string::npos) << doc.substr(0, 300);
 }
 
 TEST_F(Cli, LocalizeInASegmentMapAndInAMapServerMap) {
@@ -560,7 +567,7 @@ TEST_F(Cli, LocalizeInASegmentMapAndInAMapServerMap) {
   const std::string out = path("office");
   const Result i = run("integrate " + quote(kOfficeLog) + " --out " + quote(out));
   ASSERT_EQ(i.exit_code, 0) << i.err;
-  for (const std::string map : {out + "/segments.txt", out + "/map.yaml"}) {
+  for (const std::string& map : {out + "/segments.txt", out + "/map.yaml"}) {
     const std::string json = path("loc.json"), svg = path("loc.svg");
     const Result r = run("localize " + quote(map) + " " + quote(kOfficeLog) + " 41 --with 39,37 --json " +
                          quote(json) + " --svg " + quote(svg));
