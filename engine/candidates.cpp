@@ -118,4 +118,39 @@ void pairCorners(const std::vector<Corner>& corners1, const std::vector<Corner>&
         out.push_back({cornerTransform(corners1[i], corners2[j]), i, j});
 }
 
+namespace {
+
+// Indices of the segments at least `min_length` long, at most the `limit` longest (0: all; ties by
+// index), in index order.
+std::vector<int> longSegments(const std::vector<Segment>& segments, double min_length, std::size_t limit) {
+  std::vector<int> out;
+  for (int i = 0; i < static_cast<int>(segments.size()); ++i)
+    if (segments[i].length() >= min_length) out.push_back(i);
+  if (limit > 0 && out.size() > limit) {
+    std::stable_sort(out.begin(), out.end(),
+                     [&](int a, int b) { return segments[a].length() > segments[b].length(); });
+    out.resize(limit);
+    std::sort(out.begin(), out.end());
+  }
+  return out;
+}
+
+}  // namespace
+
+void pairSegmentEnds(const std::vector<Segment>& segments1, const std::vector<Segment>& segments2,
+                     double min_length, std::size_t max_segments, std::vector<Candidate>& out) {
+  const std::vector<int> i1 = longSegments(segments1, min_length, max_segments);
+  const std::vector<int> i2 = longSegments(segments2, min_length, max_segments);
+  for (int i : i1)
+    for (int j : i2) {
+      // Directed segments: the side seen is on the left in both maps, so one rotation per pair.
+      const Pose2 R(0, 0, segments1[i].direction() - segments2[j].direction());
+      for (const auto& [p1, p2] : {std::pair{segments1[i].a, segments2[j].a},
+                                   std::pair{segments1[i].b, segments2[j].b}}) {
+        const Vec2 t = p1 - R.rotate(p2);
+        out.push_back({Pose2(t.x(), t.y(), R.theta), kSegmentEndCandidate, kSegmentEndCandidate});
+      }
+    }
+}
+
 }  // namespace selfloc

@@ -37,10 +37,14 @@ struct GeneratorOptions {
   void validate() const;
 };
 
+// Candidates that come from no corner pair carry one of these in place of the corner indices.
+inline constexpr int kPriorCandidate = -1;     // the prior and its pose grid
+inline constexpr int kSegmentEndCandidate = -2;  // a segment-end pair (pairSegmentEnds)
+
 struct Candidate {
-  Pose2 T_1_2;         // maps M2 coordinates into M1's frame
-  int corner1 = -1;    // index into M1's corner list (-1 for the prior)
-  int corner2 = -1;    // index into M2's corner list
+  Pose2 T_1_2;                    // maps M2 coordinates into M1's frame
+  int corner1 = kPriorCandidate;  // index into M1's corner list, or one of the markers above
+  int corner2 = kPriorCandidate;  // index into M2's corner list, or the same marker
 };
 
 // The orientation histogram of section 4: bucket k holds the segments with orientation in
@@ -70,5 +74,17 @@ std::vector<Corner> mergeCorners(const std::vector<std::vector<Corner>>& lists);
 // order, appended to `out`.
 void pairCorners(const std::vector<Corner>& corners1, const std::vector<Corner>& corners2,
                  double amplitude_tolerance, std::vector<Candidate>& out);
+
+// Segment ends as virtual corners: the end of a directed segment with the segment as its one side.
+// "A transformation is a roto-translation that brings at least one angle of M2 on an equal angle of M1"
+// (section 4) needs two walls that cross; a corridor shows only parallel walls, whose lines fix the
+// rotation and the offset across them but not the position along them. Where a wall stops or jogs (a
+// door frame, a recess, a pillar), the end of its segment is a point the other scan sees too: the
+// candidate turns segment j of M2 onto the direction of segment i of M1 and puts j's start on i's start
+// (and, as a second candidate, end on end). Only segments at least `min_length` long (their direction
+// is precise), and at most the `max_segments` longest of each map (0: all), in index order; candidates
+// in (i, j, start then end) order, corner1 = corner2 = kSegmentEndCandidate, appended to `out`.
+void pairSegmentEnds(const std::vector<Segment>& segments1, const std::vector<Segment>& segments2,
+                     double min_length, std::size_t max_segments, std::vector<Candidate>& out);
 
 }  // namespace selfloc

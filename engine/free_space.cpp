@@ -33,4 +33,19 @@ double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segm
   return conflict;
 }
 
+std::size_t pointConflict(const FreeSpace& free, const FreeSpace& points, const Pose2& T, double margin,
+                          std::size_t stride) {
+  if (free.empty() || points.empty()) return 0;
+  // Sensor frame of `points` -> sensor frame of `free`, composed once.
+  const Pose2 to = free.sensor.inverse() * T * points.sensor;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < points.range.size(); k += std::max<std::size_t>(1, stride)) {
+    if (!(points.range[k] > 0)) continue;
+    const double a = points.angle_min + static_cast<double>(k) * points.angle_increment;
+    const Vec2 q = to.apply(Vec2(points.range[k] * std::cos(a), points.range[k] * std::sin(a)));
+    n += free.containsInSensorFrame(q, margin);
+  }
+  return n;
+}
+
 }  // namespace selfloc

@@ -30,4 +30,11 @@ struct FreeSpace {
 double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segments, const Pose2& T,
                          double margin, double step);
 
+// How many of the returns of `points` (every `stride`-th ray with a return, in the frame of the map that
+// holds `points`), moved by T into the frame of the map that holds `free`, lie inside `free` as
+// `FreeSpace::contains` says. The returns include what the segments drop (clutter, short pieces), so
+// they see contradictions the segments cannot.
+std::size_t pointConflict(const FreeSpace& free, const FreeSpace& points, const Pose2& T, double margin,
+                          std::size_t stride);
+
 }  // namespace selfloc

@@ -46,6 +46,17 @@ void MatcherOptions::validate() const {
   refine.validate();
   point_refinement.validate();
   if (refine_top < 1) throw InvalidArgument("refine_top must be >= 1");
+  if (prefilter_segments > 0 && prefilter_keep < 1)
+    throw InvalidArgument("prefilter_keep must be >= 1 when screening");
+  if (!(refine_min_eigen_ratio >= 0 && refine_min_eigen_ratio < 1))
+    throw InvalidArgument("refine_min_eigen_ratio must be in [0, 1)");
+  if (!(point_score_weight >= 0)) throw InvalidArgument("point_score_weight must be >= 0");
+  if (!(point_score_distance > 0)) throw InvalidArgument("point_score_distance must be > 0");
+  if (!(point_conflict_weight >= 0)) throw InvalidArgument("point_conflict_weight must be >= 0");
+  if (point_conflict_stride < 1) throw InvalidArgument("point_conflict_stride must be >= 1");
+  if (!(segment_end_point_weight >= 0))
+    throw InvalidArgument("segment_end_point_weight must be >= 0");
+  if (segment_end_point_stride < 1) throw InvalidArgument("segment_end_point_stride must be >= 1");
   if (threads < 0) throw InvalidArgument("threads must be >= 0");
 }
 
@@ -99,7 +110,7 @@ void appendPriorGrid(const Prior& p, std::vector<Candidate>& out) {
   for (const auto& [x, y, a] : grid)
     out.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
                                    a * p.grid_rotation_step),
-                   -1, -1});
+                   kPriorCandidate, kPriorCandidate});
 }
 
 bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
@@ -173,9 +184,37 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   const SegmentIndex index(s1, std::max(options_.test.max_distance, options_.refine.test.max_distance));
   const std::size_t pool_top = 8 * options_.refine_top;
 
+  // Without a prior, many candidates are first screened on M2's longest segments (see
+  // prefilter_segments): the full measure then runs on the best few only. Both passes are
+  // Matcher::evaluate, a total order, so the result does not depend on the thread count.
+  std::vector<Segment> screen;
+  if (!prior && options_.prefilter_segments > 0 && s2.size() > options_.prefilter_segments) {
+    std::vector<std::size_t> order(s2.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return s2[a].length() > s2[b].length(); });
+    order.resize(options_.prefilter_segments);
+    std::sort(order.begin(), order.end());
+    for (std::size_t k : order) screen.push_back(s2[k]);
+  }
+  auto rank = [&](std::span<const Candidate> stage) {
+    if (screen.empty() || stage.size() <= options_.prefilter_keep)
+      return evaluate(index, s2, stage, pool_top);
+    const std::vector<ScoredCandidate> kept =
+        evaluate(index, screen, stage, options_.prefilter_keep);
+    std::vector<Candidate> subset;
+    subset.reserve(kept.size());
+    for (const auto& sc : kept) subset.push_back(stage[sc.index]);
+    std::vector<ScoredCandidate> full = evaluate(index, s2, subset, pool_top);
+    for (auto& sc : full) sc.index = kept[sc.index].index;
+    // Back to (measure desc, index asc) in the stage's own indices.
+    keepTop(full, pool_top);
+    return full;
+  };
+
   std::vector<Candidate> candidates;
   if (prior) {
-    candidates.push_back({prior->T_1_2, -1, -1});
+    candidates.push_back({prior->T_1_2, kPriorCandidate, kPriorCandidate});
     appendPriorGrid(*prior, candidates);
   }
   auto addCorners = [&](const std::vector<Corner>& c1, const std::vector<Corner>& c2) {
@@ -185,7 +224,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     pairCorners(c1, c2, options_.generators.amplitude_tolerance, candidates);
     if (prior) {
       auto keep = [&](const Candidate& c) {
-        return c.corner1 < 0 || near(c.T_1_2, prior->T_1_2, prior->max_translation, prior->max_rotation);
+        return c.corner1 == kPriorCandidate || near(c.T_1_2, prior->T_1_2, prior->max_translation, prior->max_rotation);
       };
       candidates.erase(std::stable_partition(candidates.begin() + before, candidates.end(), keep),
                        candidates.end());
@@ -218,7 +257,10 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   if (!lists1.empty())
     addCorners(strongestCorners(mergeCorners(lists1), options_.max_corners),
                strongestCorners(mergeCorners(lists2), options_.max_corners));
-  std::vector<ScoredCandidate> best = evaluate(index, s2, candidates, pool_top);
+  if (!prior && options_.segment_ends)
+    pairSegmentEnds(s1, s2, options_.segment_end_min_length, options_.segment_end_max_segments,
+                    candidates);
+  std::vector<ScoredCandidate> best = rank(candidates);
   result.candidates_evaluated = candidates.size();
 
   // Random picks among the longest segments, widening the pool to shorter segments until the best match
@@ -231,7 +273,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
       addCorners(randomGeneratorCorners(s1, pool, options_.corners, options_.generators, rng),
                  randomGeneratorCorners(s2, pool, options_.corners, options_.generators, rng));
       const std::span<const Candidate> stage(candidates.data() + start, candidates.size() - start);
-      auto scored = evaluate(index, s2, stage, pool_top);
+      auto scored = rank(stage);
       for (auto& s : scored) s.index += start;
       best.insert(best.end(), scored.begin(), scored.end());
       keepTop(best, pool_top);
@@ -243,21 +285,65 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   result.candidates_generated = candidates.size();
   if (best.empty() && !(prior && options_.point_refine)) return result;
 
-  // Non-maximum suppression: many corner pairs vote for the same solution; refine distinct ones only.
-  std::vector<std::size_t> distinct;
-  for (const auto& sc : best) {
-    const Pose2& T = candidates[sc.index].T_1_2;
-    bool dup = false;
-    for (std::size_t k : distinct)
-      dup = dup || near(T, candidates[k].T_1_2, options_.nms_translation, options_.nms_rotation);
-    if (!dup) distinct.push_back(sc.index);
-    if (distinct.size() >= options_.refine_top) break;
+  // The raw points behind the maps, for the prior-free score and the polish.
+  const bool points = !m1.free_space.empty() && !m2.free_space.empty();
+  const bool point_score =
+      points && !prior && (options_.point_score_weight > 0 || options_.point_conflict_weight > 0);
+  const PointRefineOptions& po = options_.point_refinement;
+  const double cell = std::max({po.max_distance_start, options_.point_inlier_distance,
+                                options_.point_score_distance});
+  std::optional<PointSet> pa, pb;
+  const bool end_points =
+      points && !prior && options_.segment_ends && options_.segment_end_point_weight > 0;
+  if (points && (point_score || end_points || options_.point_refine)) {
+    pa.emplace(m1.free_space, po.normal_neighbour_distance, cell);
+    pb.emplace(m2.free_space, po.normal_neighbour_distance, cell);
   }
 
+  // Segment-end candidates are ranked on the returns too (segment_end_point_weight), on a subsample
+  // of M2's rays.
+  if (end_points) {
+    const std::size_t stride = options_.segment_end_point_stride;
+    FreeSpace sampled = m2.free_space;
+    for (std::size_t k = 0; k < sampled.range.size(); ++k)
+      if (k % stride != 0) sampled.range[k] = 0.0f;
+    const PointSet sub(sampled, po.normal_neighbour_distance, cell);
+    bool changed = false;
+    for (auto& sc : best)
+      if (candidates[sc.index].corner1 == kSegmentEndCandidate) {
+        sc.measure += options_.segment_end_point_weight * static_cast<double>(stride) *
+                      static_cast<double>(pointInliers(*pa, sub, candidates[sc.index].T_1_2,
+                                                       options_.point_score_distance));
+        changed = true;
+      }
+    if (changed) std::sort(best.begin(), best.end(), better);
+  }
+
+  // Non-maximum suppression: many corner pairs vote for the same solution; refine distinct ones
+  // only: the best `refine_top` among the corner (and prior) candidates, then the best
+  // `segment_end_refine` segment-end ones not already near one of those.
+  std::vector<std::size_t> distinct;
+  auto pick = [&](bool ends, std::size_t limit) {
+    std::size_t picked = 0;
+    for (const auto& sc : best) {
+      if (picked >= limit) break;
+      if ((candidates[sc.index].corner1 == kSegmentEndCandidate) != ends) continue;
+      const Pose2& T = candidates[sc.index].T_1_2;
+      bool dup = false;
+      for (std::size_t k : distinct)
+        dup = dup || near(T, candidates[k].T_1_2, options_.nms_translation, options_.nms_rotation);
+      if (!dup) distinct.push_back(sc.index), ++picked;
+    }
+  };
+  pick(false, options_.refine_top);
+  if (!prior && options_.segment_ends) pick(true, options_.segment_end_refine);
+
+  RefineOptions refine = options_.refine;
+  if (!prior) refine.min_eigen_ratio = options_.refine_min_eigen_ratio;
   EvaluationScratch scratch;
   double best_score = -1e300, best_measure = 0;
   for (std::size_t k : distinct) {
-    const RefineResult r = refineTransform(index, s2, candidates[k].T_1_2, options_.refine, scratch);
+    const RefineResult r = refineTransform(index, s2, candidates[k].T_1_2, refine, scratch);
     Pose2 T = r.T_1_2;
     if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = candidates[k].T_1_2;
     const double m = measureTransform(index, s2, T, options_.final_test, scratch);
@@ -266,6 +352,16 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
         freeSpaceConflict(m2.free_space, s1, T.inverse(), options_.free_space_margin,
                           options_.free_space_step);
     double score = m - options_.free_space_weight * conflict;
+    if (point_score) {
+      score += options_.point_score_weight *
+               static_cast<double>(pointInliers(*pa, *pb, T, options_.point_score_distance));
+      const std::size_t stride = options_.point_conflict_stride;
+      const double margin = options_.free_space_margin;
+      score -= options_.point_conflict_weight *
+               static_cast<double>(pointConflict(m1.free_space, m2.free_space, T, margin, stride) +
+                                   pointConflict(m2.free_space, m1.free_space, T.inverse(), margin,
+                                                 stride));
+    }
     if (prior) {
       const PoseError d = poseError(prior->T_1_2, T);
       score -= prior->weight * (d.trans + d.rot);
@@ -275,12 +371,9 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   }
   // Without a segment match, T_1_2 is still the prior (or identity): with a prior, the points alone
   // may find the pose, so the polish runs whenever there is something to start from.
-  if (options_.point_refine && (best_measure > 0 || prior) && !m1.free_space.empty() &&
-      !m2.free_space.empty()) {
-    const PointRefineOptions& po = options_.point_refinement;
-    const double cell = std::max(po.max_distance_start, options_.point_inlier_distance);
-    const PointSet a(m1.free_space, po.normal_neighbour_distance, cell);
-    const PointSet b(m2.free_space, po.normal_neighbour_distance, cell);
+  if (options_.point_refine && (best_measure > 0 || prior) && points) {
+    const PointSet& a = *pa;
+    const PointSet& b = *pb;
     auto inPrior = [&](const Pose2& T) {
       return !prior || near(T, prior->T_1_2, prior->max_translation, prior->max_rotation);
     };

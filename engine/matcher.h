@@ -75,6 +75,43 @@ struct MatcherOptions {
   // cluttered room has hundreds of weak corners.
   std::size_t max_corners = 60;
   std::size_t refine_top = 8;  // distinct best candidates refined (after non-maximum suppression)
+  // Without a prior (the paper's setting: nothing is known of the motion between the two maps). The
+  // prior path uses none of these. P1 with prior none, 2026-12-12: on intel and aces, 245 and 142 of
+  // the 283 and 156 failures had no candidate that refines to the truth, most of them pairs whose
+  // matched walls are all parallel (corridors: no corner), and the refinement slid candidates along
+  // such walls by metres. Correct % intel, aces, csail, freiburg-101, orebro, fhw: 68.8 64.5 78.9
+  // 84.5 73.3 89.5 without these, 75.2 78.1 83.1 89.3 78.4 89.1 with them (one thread, median
+  // 0.69-1.70 ms a pair).
+  // - Segment ends as virtual corners (candidates.h, pairSegmentEnds) ...
+  bool segment_ends = true;
+  double segment_end_min_length = 0.3;       // metres
+  std::size_t segment_end_max_segments = 8;  // the longest of each map
+  // ... of which this many distinct ones are refined besides the `refine_top` corner ones: they would
+  // otherwise crowd out the corner solutions, as a long wall laid on a long wall measures well.
+  std::size_t segment_end_refine = 4;
+  // ... chosen by their measure plus `segment_end_point_weight` metres per return of M2 (every
+  // `segment_end_point_stride`-th ray, each counting for the stride) within `point_score_distance` of
+  // a return of M1: along a corridor the ends give many shifts of equal measure, and the returns tell
+  // them apart before any is refined (P1 prior none, correct % intel aces csail freiburg-101 orebro
+  // fhw: 75.2 78.1 83.1 89.3 78.4 89.1 by measure alone, 76.6 80.2 85.4 90.0 80.6 89.3 with it).
+  double segment_end_point_weight = 0.05;
+  std::size_t segment_end_point_stride = 4;
+  // - Screening: with more than `prefilter_keep` candidates, all are first measured with only the
+  //   `prefilter_segments` longest segments of M2 and the best `prefilter_keep` measured in full
+  //   (the measure costs O(n2) per candidate; 0 segments: no screening).
+  std::size_t prefilter_segments = 8;
+  std::size_t prefilter_keep = 64;
+  // - The refinement drops the directions the matches do not constrain (refinement.h).
+  double refine_min_eigen_ratio = 0.001;
+  // - The refined candidates gain `point_score_weight` metres per return of M2 within
+  //   `point_score_distance` (metres) of a return of M1, and lose `point_conflict_weight` metres per
+  //   return of either scan (every `point_conflict_stride`-th ray) moved deeper than
+  //   `free_space_margin` into the other's free space (when both maps carry their returns): along a
+  //   corridor the segments match equally well at every shift, the clutter they drop does not.
+  double point_score_weight = 0.05;
+  double point_score_distance = 0.1;
+  double point_conflict_weight = 0.2;
+  std::size_t point_conflict_stride = 4;
   double nms_translation = 0.3;        // metres: candidates closer than this and ...
   double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
   // Random generator: stop widening once the best measure reaches this fraction of the shorter map.

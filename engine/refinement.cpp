@@ -9,6 +9,8 @@ namespace selfloc {
 
 void RefineOptions::validate() const {
   if (iterations < 0) throw InvalidArgument("refine iterations must be >= 0");
+  if (!(min_eigen_ratio >= 0 && min_eigen_ratio < 1))
+    throw InvalidArgument("refine min_eigen_ratio must be in [0, 1)");
   test.validate();
 }
 
@@ -24,6 +26,7 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t pairs = 0;
+    double lever2 = 0.0, weight = 0.0;
     SegmentMatch m;
     for (const Segment& seg : m2) {
       const Segment q = seg.transformed(T);
@@ -42,6 +45,8 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
           const double w = m.overlap;
           H += w * J * J.transpose();
           g += w * J * d;
+          lever2 += w * p.squaredNorm();
+          weight += w;
         }
       });
     }
@@ -54,7 +59,24 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
       if (it == 0) return result;  // degenerate from the start: keep T0
       break;
     }
-    const Eigen::Vector3d delta = -H.ldlt().solve(g);
+    Eigen::Vector3d delta;
+    if (options.min_eigen_ratio > 0) {
+      // Solve in units where a radian weighs as much as a metre at the lever arm (floor 0.1 m), and
+      // only along the directions the matches constrain.
+      const double lever = weight > 0 ? std::max(0.1, std::sqrt(lever2 / weight)) : 1.0;
+      const Eigen::Vector3d scale(1.0, 1.0, 1.0 / lever);
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scale.asDiagonal() * H * scale.asDiagonal());
+      const Eigen::Vector3d gs = scale.asDiagonal() * g;
+      Eigen::Vector3d ds = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) {
+        const double l = es.eigenvalues()(k);
+        if (l > options.min_eigen_ratio * es.eigenvalues()(2))
+          ds -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(gs) / l);
+      }
+      delta = scale.asDiagonal() * ds;
+    } else {
+      delta = -H.ldlt().solve(g);
+    }
     // The step is a small motion applied on the left (in M1's frame): x' = R(dth) x + dt.
     const Pose2 step(delta(0), delta(1), delta(2));
     T = step * T;

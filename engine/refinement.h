@@ -12,6 +12,14 @@ struct RefineOptions {
   MatchTestOptions test{0.1221730476 /* 7 deg */, 0.25, 0.05};
   double converged_translation = 1e-4;  // metres: stop when a step is smaller than this ...
   double converged_rotation = 1e-5;     // ... and this (radians)
+  // Truncated Gauss-Newton: the step drops the directions of the normal matrix (rotation scaled by the
+  // residual points' RMS lever arm, so the three parameters share units) whose eigenvalue is below
+  // this fraction of the largest. Along a corridor the walls do not fix the position along them, and
+  // the few degrees by which real walls are not parallel turn that near-null direction into steps of
+  // metres: 0.001 keeps a candidate where its corners or ends put it (P1 without prior, with the
+  // segment-end candidates: intel 72.6 -> 74.5%, aces 74.0 -> 75.9%; 0.01 and 0.1 gave less).
+  // 0: the plain step (only a singular matrix stops the refinement).
+  double min_eigen_ratio = 0.0;
   void validate() const;
 };
 

@@ -45,8 +45,8 @@ TEST_P(P1Floors, CorrectRateAboveFloor) {
 
 INSTANTIATE_TEST_SUITE_P(
     Radish, P1Floors,
-    ::testing::Values(Floor{"intel", PriorKind::None, 0.66, 0.05},   // measured 68.8%
-                      Floor{"aces", PriorKind::None, 0.62, 0.05},    // measured 64.5%
+    ::testing::Values(Floor{"intel", PriorKind::None, 0.73, 0.05},   // measured 75.2%
+                      Floor{"aces", PriorKind::None, 0.76, 0.05},    // measured 78.1%
                       Floor{"intel", PriorKind::Noisy, 0.83, 0.05},  // measured 85.3%
                       Floor{"aces", PriorKind::Noisy, 0.86, 0.05}),  // measured 88.8%
     [](const auto& info) {

@@ -43,5 +43,22 @@ TEST(FreeSpace, ConflictIsTheLengthInsideTheFreeSpace) {
   EXPECT_EQ(freeSpaceConflict(FreeSpace{}, s, Pose2(), 0.3, 0.1), 0.0);
 }
 
+TEST(FreeSpace, PointConflictCountsReturnsInsideTheOtherFreeSpace) {
+  const FreeSpace f = wallAhead();
+  // A second scan whose returns all lie on one ray, 1 m from its sensor: 10 rays, one without return.
+  FreeSpace g;
+  g.angle_min = 0.0;
+  g.angle_increment = 0.0;  // every ray along the sensor's x axis
+  g.range.assign(10, 1.0f);
+  g.range[3] = 0.0f;
+  // g's sensor 1 m ahead of f's, facing the same way: its returns sit 2 m ahead of f's sensor, inside
+  // f's free space; moved 2.9 m further they sit within the margin of f's wall.
+  g.sensor = Pose2(1, 1, kPi / 2);
+  EXPECT_EQ(pointConflict(f, g, Pose2(), 0.3, 1), 9u);
+  EXPECT_EQ(pointConflict(f, g, Pose2(), 0.3, 2), 5u);  // rays 0, 2, 4, 6, 8
+  EXPECT_EQ(pointConflict(f, g, Pose2(0, 1.9, 0), 0.3, 1), 0u);
+  EXPECT_EQ(pointConflict(FreeSpace{}, g, Pose2(), 0.3, 1), 0u);
+}
+
 }  // namespace
 }  // namespace selfloc

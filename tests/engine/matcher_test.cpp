@@ -61,6 +61,36 @@ TEST(Generators, EachProducesTheTrueTransform) {
   }
 }
 
+// A corridor with a door in its lower wall: every wall is parallel to the others, so no two segments
+// form a corner; the door's frame (the segment ends at x = 4 and x = 5) fixes the position along it.
+std::vector<Segment> corridorWithDoor() {
+  return {{{0, 0}, {4, 0}}, {{5, 0}, {12, 0}}, {{12, 2}, {0, 2}}};
+}
+// What a robot at `truth` sees of it: a shorter stretch, in its own frame.
+std::vector<Segment> corridorView(const Pose2& truth) {
+  return testing::transformed({{{1, 0}, {4, 0}}, {{5, 0}, {10, 0}}, {{10, 2}, {1.5, 2}}}, truth.inverse());
+}
+
+TEST(Generators, SegmentEndsProduceTheTrueTransformInACorridor) {
+  const auto m1 = corridorWithDoor();
+  const Pose2 truth(1.2, 0.3, 0.25);
+  const auto m2 = corridorView(truth);
+  EXPECT_TRUE(allCorners(m1, CornerOptions{}).empty());
+  std::vector<Candidate> c;
+  pairSegmentEnds(m1, m2, 0.3, 0, c);
+  EXPECT_EQ(c.size(), 2u * 3u * 3u);
+  EXPECT_TRUE(containsTransform(c, truth));
+  for (const auto& x : c) EXPECT_EQ(x.corner1, kSegmentEndCandidate);
+  // Only the longest segment of each map: the door frame's ends are lost, the far ends remain.
+  std::vector<Candidate> longest;
+  pairSegmentEnds(m1, m2, 0.3, 1, longest);
+  EXPECT_EQ(longest.size(), 2u);
+  // Segments shorter than the minimum give no candidate.
+  std::vector<Candidate> none;
+  pairSegmentEnds(m1, m2, 20.0, 0, none);
+  EXPECT_TRUE(none.empty());
+}
+
 TEST(Generators, HistogramFindsPrincipalAndNormalDirections) {
   const auto room = testing::irregularRoom();
   const OrientationHistogram h = orientationHistogram(room, 36);
@@ -147,6 +177,40 @@ TEST(Matcher, SameResultAtOneAndTwoThreads) {
   }
 }
 
+TEST(Matcher, FindsACorridorPositionWithoutCornersOrPrior) {
+  const auto m1 = testing::mapOf(corridorWithDoor());
+  const Pose2 truth(1.2, 0.3, 0.25);
+  const auto m2 = testing::mapOf(corridorView(truth));
+  const MatchResult r = Matcher().match(m1, m2);
+  ASSERT_TRUE(r.found);
+  EXPECT_NEAR(r.T_1_2.x, truth.x, 1e-6);
+  EXPECT_NEAR(r.T_1_2.y, truth.y, 1e-6);
+  EXPECT_NEAR(wrapAngle(r.T_1_2.theta - truth.theta), 0, 1e-7);
+  EXPECT_EQ(r.corners1, 0u);
+  // Corners alone have nothing to offer here.
+  MatcherOptions o;
+  o.segment_ends = false;
+  EXPECT_FALSE(Matcher(o).match(m1, m2).found);
+}
+
+TEST(Matcher, ScreeningKeepsTheTrueTransform) {
+  // Enough segments and candidates for the screening on M2's longest segments to run.
+  std::mt19937 rng(3);
+  const auto room = testing::irregularRoom();
+  const Pose2 truth(1.5, 0.8, 2.2);
+  auto s2 = partialView(truth);
+  const auto extra = testing::transformed(clutter(rng, 2), truth.inverse());
+  s2.insert(s2.end(), extra.begin(), extra.end());
+  MatcherOptions o;
+  o.prefilter_segments = 4;
+  o.prefilter_keep = 16;
+  const MatchResult r = Matcher(o).match(testing::mapOf(room), testing::mapOf(s2));
+  ASSERT_GT(r.candidates_evaluated, o.prefilter_keep);
+  EXPECT_NEAR(r.T_1_2.x, truth.x, 1e-6);
+  EXPECT_NEAR(r.T_1_2.y, truth.y, 1e-6);
+  EXPECT_NEAR(wrapAngle(r.T_1_2.theta - truth.theta), 0, 1e-7);
+}
+
 TEST(Matcher, PriorGatesTheCandidates) {
   const auto m1 = testing::mapOf(testing::irregularRoom());
   const Pose2 truth(1.5, 0.8, 2.2);
@@ -169,6 +233,15 @@ TEST(Matcher, EmptyMapsGiveNoMatch) {
 TEST(Matcher, RejectsBadOptions) {
   MatcherOptions o;
   o.threads = -1;
+  EXPECT_THROW(Matcher{o}, InvalidArgument);
+  o = {};
+  o.point_conflict_stride = 0;
+  EXPECT_THROW(Matcher{o}, InvalidArgument);
+  o = {};
+  o.refine_min_eigen_ratio = 1.5;
+  EXPECT_THROW(Matcher{o}, InvalidArgument);
+  o = {};
+  o.point_score_distance = 0;
   EXPECT_THROW(Matcher{o}, InvalidArgument);
   EXPECT_THROW(Method::parse("fastest"), InvalidArgument);
 }
