@@ -7,7 +7,8 @@
 // ../shared/datasets/intel-corrected.log.gz beside the repository. Parsing and the preparation below
 // are not timed.
 //
-// Preparation, as Matcher::match does it for MatcherOptions{} (method "all", no prior): for each P1 pair
+// Preparation, as Matcher::match builds its corner candidates for MatcherOptions{} (method "all", no
+// prior; the segment-end candidates and the screening of match() are left out): for each P1 pair
 // (i, j) (j the first later scan >= 1 m from i, j - i <= 50) both partial maps (extractPartialMap), the
 // corners of both (allCorners with MatcherOptions{}.corners, merged and capped at the max_corners
 // the strongest like match() does), their pairings (pairCorners with
