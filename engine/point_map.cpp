@@ -259,6 +259,101 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
   return result;
 }
 
+void PoseSearchOptions::validate() const {
+  if (!(window_translation >= 0 && window_rotation >= 0 && window_rotation <= M_PI))
+    throw InvalidArgument("pose search windows must be >= 0 (rotation at most pi)");
+  if (!(resolution > 0 && rotation_step > 0 && sigma > 0 && nms_translation >= 0 && nms_rotation >= 0))
+    throw InvalidArgument("pose search resolution, rotation_step and sigma must be > 0");
+  if (max_points < 1 || per_rotation < 1 || candidates < 1 || max_cells < 1)
+    throw InvalidArgument("pose search counts must be >= 1");
+}
+
+std::vector<PoseCandidate> searchScanOnMap(const PointMap& map, const ScanPoints& scan, const Pose2& centre,
+                                           const PoseSearchOptions& o) {
+  o.validate();
+  std::vector<PoseCandidate> out;
+  if (map.size() == 0 || scan.size() == 0) return out;
+  // The likelihood grid over the map's points (Olson's rasterized cost table).
+  const double margin = 3 * o.sigma;
+  double x0 = map.point(0).x(), y0 = map.point(0).y(), x1 = x0, y1 = y0;
+  for (std::size_t k = 0; k < map.size(); ++k) {
+    const Vec2& p = map.point(k);
+    x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
+  }
+  x0 -= margin, y0 -= margin, x1 += margin, y1 += margin;
+  const double span_x = (x1 - x0) / o.resolution + 1, span_y = (y1 - y0) / o.resolution + 1;
+  if (!(span_x * span_y <= static_cast<double>(o.max_cells)))
+    throw InvalidArgument("pose search: the map spans more than max_cells grid cells");
+  const long nx = static_cast<long>(span_x), ny = static_cast<long>(span_y);
+  std::vector<float> L(static_cast<std::size_t>(nx * ny), 0.0f);
+  const long reach = static_cast<long>(std::ceil(margin / o.resolution));
+  const double inv2s2 = 1.0 / (2 * o.sigma * o.sigma);
+  for (std::size_t k = 0; k < map.size(); ++k) {
+    const Vec2& p = map.point(k);
+    const long cx = static_cast<long>((p.x() - x0) / o.resolution), cy = static_cast<long>((p.y() - y0) / o.resolution);
+    for (long y = std::max(0L, cy - reach); y <= std::min(ny - 1, cy + reach); ++y)
+      for (long x = std::max(0L, cx - reach); x <= std::min(nx - 1, cx + reach); ++x) {
+        const double dx = x0 + (static_cast<double>(x) + 0.5) * o.resolution - p.x();
+        const double dy = y0 + (static_cast<double>(y) + 0.5) * o.resolution - p.y();
+        float& l = L[static_cast<std::size_t>(y * nx + x)];
+        l = std::max(l, static_cast<float>(std::exp(-(dx * dx + dy * dy) * inv2s2)));
+      }
+  }
+  std::vector<Vec2> pts;
+  const std::size_t stride = std::max<std::size_t>(1, (scan.size() + o.max_points - 1) / o.max_points);
+  for (std::size_t i = 0; i < scan.size(); i += stride) pts.push_back(scan.points[i]);
+  const long W = static_cast<long>(std::round(o.window_translation / o.resolution)), S = 2 * W + 1;
+  long nr = static_cast<long>(std::floor(o.window_rotation / o.rotation_step + 1e-9));
+  // A full turn: +pi and -pi are one heading.
+  const bool full = 2 * static_cast<double>(nr) * o.rotation_step >= 2 * M_PI - 0.5 * o.rotation_step;
+  const long nr_hi = full ? nr - 1 : nr;
+  std::vector<float> score(static_cast<std::size_t>(S * S));
+  std::vector<PoseCandidate> all;
+  const long suppress = static_cast<long>(std::floor(o.nms_translation / o.resolution));
+  for (long ir = -nr; ir <= nr_hi; ++ir) {
+    const double th = centre.theta + static_cast<double>(ir) * o.rotation_step;
+    std::fill(score.begin(), score.end(), 0.0f);
+    const double c = std::cos(th), s = std::sin(th);
+    // A translation by whole cells is a shift of the look-up: each return adds a window of the grid.
+    for (const Vec2& p : pts) {
+      const double qx = c * p.x() - s * p.y() + centre.x, qy = s * p.x() + c * p.y() + centre.y;
+      const long bx = static_cast<long>(std::floor((qx - x0) / o.resolution)) - W;
+      const long by = static_cast<long>(std::floor((qy - y0) / o.resolution)) - W;
+      const long ixa = std::max(0L, -bx), ixb = std::min(S - 1, nx - 1 - bx);
+      if (ixa > ixb) continue;
+      for (long iy = std::max(0L, -by); iy <= std::min(S - 1, ny - 1 - by); ++iy) {
+        const float* row = &L[static_cast<std::size_t>((by + iy) * nx + bx)];
+        float* sr = &score[static_cast<std::size_t>(iy * S)];
+        for (long ix = ixa; ix <= ixb; ++ix) sr[ix] += row[ix];
+      }
+    }
+    for (std::size_t pick = 0; pick < o.per_rotation; ++pick) {
+      long best = -1;
+      float bv = 0.0f;
+      for (long i = 0; i < S * S; ++i)
+        if (score[static_cast<std::size_t>(i)] > bv) bv = score[static_cast<std::size_t>(i)], best = i;
+      if (best < 0) break;
+      const long iy = best / S, ix = best % S;
+      all.push_back({Pose2(centre.x + static_cast<double>(ix - W) * o.resolution,
+                           centre.y + static_cast<double>(iy - W) * o.resolution, th),
+                     static_cast<double>(bv) / static_cast<double>(pts.size())});
+      for (long y = std::max(0L, iy - suppress); y <= std::min(S - 1, iy + suppress); ++y)
+        for (long x = std::max(0L, ix - suppress); x <= std::min(S - 1, ix + suppress); ++x)
+          score[static_cast<std::size_t>(y * S + x)] = 0.0f;
+    }
+  }
+  std::stable_sort(all.begin(), all.end(), [](const PoseCandidate& a, const PoseCandidate& b) { return a.score > b.score; });
+  for (const PoseCandidate& a : all) {
+    const bool near = std::any_of(out.begin(), out.end(), [&](const PoseCandidate& b) {
+      return std::hypot(a.T_map_scan.x - b.T_map_scan.x, a.T_map_scan.y - b.T_map_scan.y) < o.nms_translation &&
+             std::abs(wrapAngle(a.T_map_scan.theta - b.T_map_scan.theta)) < o.nms_rotation;
+    });
+    if (!near) out.push_back(a);
+    if (out.size() >= o.candidates) break;
+  }
+  return out;
+}
+
 std::size_t pointMapInliers(const PointMap& map, const ScanPoints& scan, const Pose2& T, double inlier_distance) {
   std::size_t n = 0;
   for (std::size_t i = 0; i < scan.size(); ++i)

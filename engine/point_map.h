@@ -146,6 +146,41 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
                                 const PointMatchOptions& options = {},
                                 const std::optional<PosePrior>& prior = std::nullopt);
 
+// Exhaustive search for a scan's pose on the map's points (correlative scan matching, E. Olson, "Real-
+// time correlative scan matching", ICRA 2009), for when there is no prior to start a refinement from:
+// an orebro step without odometry moves up to 3 m and turns up to 76 degrees, and the corner matcher's
+// prior-free answer is right in about half of its steps, while a window search holds the truth in
+// nearly all. The map's points are blurred into a likelihood grid; every heading on a regular step and
+// every translation on the grid's cells is scored by the summed likelihood of the scan's returns. The
+// best few distinct poses come out, to be refined (matchScanToMap) and judged by the caller.
+struct PoseSearchOptions {
+  double window_translation = 3.5;    // metres: half-extent on x and y around the centre
+  double window_rotation = 3.14159265358979;  // radians: half-extent around the centre's heading
+  double resolution = 0.1;            // metres: grid cell and translation step
+  double rotation_step = 0.0349065850;  // radians (2 degrees)
+  // Each map point spreads exp(-d^2 / (2 sigma^2)) over the cells within 3 sigma (the maximum where
+  // points overlap): wide enough that a pose half a step off in translation and rotation still scores.
+  double sigma = 0.15;                // metres
+  std::size_t max_points = 90;        // returns scored, evenly subsampled
+  std::size_t per_rotation = 3;       // best translations kept per heading (apart by nms_translation)
+  std::size_t candidates = 10;        // distinct poses returned
+  double nms_translation = 0.4;       // metres: poses closer than this and ...
+  double nms_rotation = 0.1;          // ... this (radians) to a better one are the same
+  std::size_t max_cells = 20000000;   // likelihood grid bound (InvalidArgument beyond)
+  void validate() const;              // throws InvalidArgument
+};
+
+struct PoseCandidate {
+  Pose2 T_map_scan;
+  double score = 0.0;  // mean likelihood of the scored returns, in [0, 1]
+};
+
+// The best distinct poses of `scan` on `map` within the window around `centre` (T_map_scan), best
+// first (ties: lower heading, then row, then column). Empty when the map or the scan has no point.
+// Deterministic.
+std::vector<PoseCandidate> searchScanOnMap(const PointMap& map, const ScanPoints& scan, const Pose2& centre,
+                                           const PoseSearchOptions& options = {});
+
 // Counts the returns of `scan`, moved by T_map_scan, that agree with the map (see PointMatchOptions).
 std::size_t pointMapInliers(const PointMap& map, const ScanPoints& scan, const Pose2& T_map_scan,
                             double inlier_distance);

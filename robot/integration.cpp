@@ -24,6 +24,15 @@ void IntegrateOptions::validate() const {
     throw InvalidArgument("recovery gates and rotation step must be > 0");
   if (!(odometry_sigma_translation >= 0 && odometry_sigma_rotation_deg > 0))
     throw InvalidArgument("odometry sigmas must be >= 0 (translation) and > 0 (rotation)");
+  if (!(search_conflict_weight >= 0 && search_free_margin >= 0 && search_motion_weight_rotation >= 0 &&
+        search_motion_weight_translation >= 0))
+    throw InvalidArgument("search conflict and motion weights and search_free_margin must be >= 0");
+  if (!(search_min_inliers >= 0 && search_min_inliers <= 1)) throw InvalidArgument("search_min_inliers must be in [0, 1]");
+  if (!(search_guess_margin >= 0)) throw InvalidArgument("search_guess_margin must be >= 0");
+  if (!(search_trigger_inliers >= 0 && search_trigger_inliers <= 1))
+    throw InvalidArgument("search_trigger_inliers must be in [0, 1]");
+  if (search_conflict_scans < 1) throw InvalidArgument("search_conflict_scans must be >= 1");
+  search.validate();
   extraction.validate();
   point_map.validate();
   point_match.validate();
@@ -69,6 +78,33 @@ std::optional<Refined> refineBest(const PointMap& submap, const ScanPoints& scan
       best = Refined{pm.T_map_scan, pm.inliers, pm.hessian};
   }
   return best;
+}
+
+// The fraction of returns that contradict the other side's free space, with scan k at T (frame of the
+// last scan): scan k's returns inside the free space of scans first..k-1, and their returns inside
+// scan k's. The corner measure and the point inliers cannot tell a corridor one door off or a scan
+// turned half round from the truth; the space the scans saw empty can (on orebro, 0-8% of the returns
+// contradict at the truth, 5-50% at the wrong poses that held as many inliers).
+double freeConflict(const std::vector<PartialMap>& maps, const std::vector<ScanPoints>& points,
+                    const std::vector<Pose2>& poses, std::size_t first, std::size_t k, const Pose2& T, double margin) {
+  const Pose2 to_prev = poses[k - 1].inverse();
+  std::vector<Pose2> to_scan;  // frame of k-1 -> sensor frame of scan j
+  for (std::size_t j = first; j < k; ++j) to_scan.push_back((to_prev * poses[j] * maps[j].free_space.sensor).inverse());
+  std::size_t conflict = 0, total = points[k].size();
+  for (const Vec2& p : points[k].points) {
+    const Vec2 q = T.apply(p);
+    bool inside = false;
+    for (std::size_t j = first; j < k && !inside; ++j)
+      inside = maps[j].free_space.containsInSensorFrame(to_scan[j - first].apply(q), margin);
+    conflict += inside;
+  }
+  const Pose2 to_k = (T * maps[k].free_space.sensor).inverse();
+  for (std::size_t j = first; j < k; ++j) {
+    const Pose2 T_kj = to_k * to_prev * poses[j];
+    for (const Vec2& p : points[j].points) conflict += maps[k].free_space.containsInSensorFrame(T_kj.apply(p), margin);
+    total += points[j].size();
+  }
+  return total ? static_cast<double>(conflict) / static_cast<double>(total) : 0.0;
 }
 
 }  // namespace
@@ -124,6 +160,74 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
       p.max_rotation = 2 * degToRad(options.prior_max_rotation_deg);
       prior = p;
       fallback_motion = p.T_1_2;
+    }
+    if (!measured_prior && options.submap && options.search_without_odometry) {
+      // No odometry for this step: hypotheses, each refined on the submap, judged by the returns that
+      // agree less those that contradict, less a little for an unlikely motion.
+      const double rotation_gate = degToRad(options.prior_max_rotation_deg);
+      std::vector<Start> starts;
+      if (prior) {
+        const MatchResult g = matcher.match(local, out.maps[k], prior);
+        if (g.found) starts.push_back({g.T_1_2, rotation_gate});
+      }
+      const std::size_t gated_end = starts.size();  // the corner match gated around the last motion
+      if (prior) starts.push_back({prior->T_1_2, rotation_gate});
+      const MatchResult f = matcher.match(local, out.maps[k]);  // the paper's prior-free integration
+      if (f.found) starts.push_back({f.T_1_2, rotation_gate});
+      const std::size_t first_p = k > options.submap_scans ? k - options.submap_scans : 0;
+      std::vector<ScanPoints> around;
+      for (std::size_t j = first_p; j < k; ++j) around.push_back(points[j].transformed(to_prev * out.poses[j]));
+      const PointMap submap(around, options.point_map);
+      for (const PoseCandidate& c : searchScanOnMap(submap, points[k], Pose2(), options.search))
+        starts.push_back({c.T_map_scan, rotation_gate});
+      const std::size_t first_c = k > options.search_conflict_scans ? k - options.search_conflict_scans : 0;
+      const Pose2 guess = prior ? prior->T_1_2 : Pose2();
+      std::optional<Refined> best;
+      double best_score = 0.0;
+      bool best_is_gated = false;
+      for (std::size_t i = 0; i < starts.size(); ++i) {
+        const Start& s = starts[i];
+        const auto same = [&](const Start& e) {
+          return std::hypot(e.T.x - s.T.x, e.T.y - s.T.y) < 0.01 && std::abs(wrapAngle(e.T.theta - s.T.theta)) < 0.002;
+        };
+        if (std::any_of(starts.begin(), starts.begin() + static_cast<long>(i), same)) continue;
+        // Turned further than the search window: in a corridor, most often its mirror image.
+        if (std::abs(s.T.theta) > options.search.window_rotation) continue;
+        const PointMatchResult pm = matchScanToMap(submap, points[k], s.T, options.point_match);
+        if (!pm.ok || pm.inlier_fraction < options.search_min_inliers) continue;
+        if (std::abs(pm.T_map_scan.theta) > options.search.window_rotation) continue;
+        if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= options.submap_max_shift ||
+            std::abs(wrapAngle(pm.T_map_scan.theta - s.T.theta)) >= s.max_rotation)
+          continue;
+        const double conflict =
+            freeConflict(out.maps, points, out.poses, first_c, k, pm.T_map_scan, options.search_free_margin);
+        const double score = pm.inlier_fraction - options.search_conflict_weight * conflict -
+                             options.search_motion_weight_rotation * std::abs(pm.T_map_scan.theta) -
+                             options.search_motion_weight_translation *
+                                 std::hypot(pm.T_map_scan.x - guess.x, pm.T_map_scan.y - guess.y);
+        // Against the corner match around the last motion, another pose needs a margin: along a
+        // regular path that match is usually right, and a corridor offers aliases as good to within a
+        // few returns (selfloc's simulated office: one a door further, 2 m off, without the margin).
+        const double margin = best_is_gated && i >= gated_end ? options.search_guess_margin : 0.0;
+        if (!best || score > best_score + margin) {
+          best = Refined{pm.T_map_scan, pm.inliers, pm.hessian}, best_score = score;
+          best_is_gated = i < gated_end;
+        }
+        // The corner match around the last motion holds the scan well: a regular path, no search
+        // (and no alias of a periodic corridor to pick).
+        if (i + 1 == gated_end && best && pm.inlier_fraction >= options.search_trigger_inliers) break;
+      }
+      ++out.searched;
+      if (best) {
+        out.poses[k] = out.poses[k - 1] * best->T;
+        out.step_hessian[k] = best->hessian;
+      } else {
+        out.poses[k] = out.poses[k - 1] * fallback_motion;
+        out.fallback[k] = true;
+        ++out.fallbacks;
+      }
+      if (progress) progress(k + 1, n);
+      continue;
     }
     MatchResult r = matcher.match(local, out.maps[k], prior);
     if (!measured_prior && (!r.found || r.measure_fraction < options.min_measure_fraction)) {

@@ -8,6 +8,9 @@
 //    engine/point_map.h), from the segment pose and from the prior, the one more returns agree with
 //    winning: that brings it to about a centimetre. When neither basin holds the scan, wider starts
 //    are tried before the prior is kept and the scan counted as a fallback.
+//  - A step without odometry is placed by hypotheses instead (search_without_odometry below): the
+//    corner matcher's answers and a window search on the submap's returns, each refined, the one the
+//    returns agree with most and contradict least winning.
 //  - Loop closure and a pose graph with the refinements' covariances (robot/loop_closure.h).
 #include <cstddef>
 #include <functional>
@@ -20,6 +23,13 @@
 #include "sensors/laser/segment_extraction.h"
 
 namespace selfloc {
+
+// The window search of a step without odometry: turns up to 120 degrees either way.
+inline PoseSearchOptions integrationSearch() {
+  PoseSearchOptions o;
+  o.window_rotation = 2.0943951024;  // 120 degrees
+  return o;
+}
 
 struct IntegrateOptions {
   bool use_odometry = true;           // ODOM increments as the prior (robot/odometry.h)
@@ -60,6 +70,35 @@ struct IntegrateOptions {
   // returns leave open, the position along a featureless corridor.
   double odometry_sigma_translation = 0.1;  // metres
   double odometry_sigma_rotation_deg = 5;
+  // Without odometry for a step (--no-odometry, or a log such as orebro whose ODOM lines cover 17 of
+  // its 236 steps) the last motion is a poor guess: orebro's robot drives up to 3 m, then turns up
+  // to 76 degrees on the spot, and the corner matcher's answer from the guess or from no prior was
+  // right in 163 and 132 of its 235 steps (on submaps from the reference poses). Such a step is placed
+  // by hypotheses instead: the corner match gated around the guess, the guess itself, the prior-free
+  // corner match and the best poses of a window search on the submap (engine/point_map.h; its best
+  // alone was right in 215 of the 235), each refined on the submap's returns. The winner has the
+  // largest score
+  //   (fraction of returns that agree) - search_conflict_weight * (fraction that contradict what the
+  //   last `search_conflict_scans` scans saw: the new scan's returns in their free space and theirs
+  //   in its) - search_motion_weight_rotation * |turn| - search_motion_weight_translation * |shift
+  //   from the guess|,
+  // among those with at least `search_min_inliers` agreeing returns and turned at most the search
+  // window (in a corridor a larger turn is most often its mirror image); a pose other than the gated
+  // corner match must beat it by `search_guess_margin`, and when that match holds at least
+  // `search_trigger_inliers` of the returns it is kept without a search. The motion terms only break
+  // near ties (a corridor matched a door further, a room turned by 90 degrees). Orebro stays fragile:
+  // at these settings its ATE is 0.62 m, and small changes of them give 0.55-0.71 m in 4 of 5 cases
+  // and 1.36 m in one (without the motion terms, 0.26 m at one setting and 2.5-25 m around it).
+  bool search_without_odometry = true;
+  PoseSearchOptions search = integrationSearch();
+  double search_conflict_weight = 2.0;
+  std::size_t search_conflict_scans = 5;
+  double search_free_margin = 0.2;  // metres: how deep in free space a return must lie to contradict
+  double search_min_inliers = 0.2;
+  double search_motion_weight_rotation = 0.2;      // per radian
+  double search_motion_weight_translation = 0.03;  // per metre
+  double search_guess_margin = 0.05;
+  double search_trigger_inliers = 0.9;
   PointMapOptions point_map;
   PointMatchOptions point_match;
   laser::SegmentExtractionOptions extraction;
@@ -76,6 +115,7 @@ struct IntegrationResult {
   std::vector<Eigen::Matrix3d> step_hessian;
   std::size_t fallbacks = 0;
   std::size_t odometry_intervals = 0;  // intervals with an odometry prior
+  std::size_t searched = 0;            // steps placed by hypotheses (search_without_odometry)
   std::size_t loops_tried = 0;         // loop candidates verified
   std::size_t loops_relocalized = 0;   // of which proposed by prior-free relocalization
   std::size_t loops = 0;               // loop edges in the final pose graph

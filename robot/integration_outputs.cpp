@@ -40,6 +40,8 @@ IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult&
   r.fallbacks = result.fallbacks;
   r.loops = result.loops;
   r.odometry = odometry;
+  r.odometry_intervals = result.odometry_intervals;
+  r.searched_steps = result.searched;
   if (has_reference && r.scans >= 2) {
     const std::vector<double> stamps = scanStamps(log);
     Trajectory est;
@@ -65,6 +67,9 @@ std::string reportJson(const IntegrationReport& r) {
       .field("scans_per_s", r.seconds > 0 ? static_cast<double>(r.scans) / r.seconds : 0.0)
       .field("fallbacks", r.fallbacks)
       .field("odometry", r.odometry)
+      .field("odometry_intervals", r.odometry_intervals)
+      .field("intervals", r.scans > 0 ? r.scans - 1 : 0)
+      .field("searched_steps", r.searched_steps)
       .field("loop_closure", r.loop_closure)
       .field("loop_edges", r.loops);
   if (r.errors) writeErrorFields(w, *r.errors);

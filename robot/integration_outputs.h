@@ -28,6 +28,11 @@ struct IntegrationReport {
   double seconds = 0.0;
   std::size_t fallbacks = 0;
   bool odometry = false;
+  // Steps (scan intervals) with an odometry prior, and steps placed by the window-search hypotheses
+  // because they had none (IntegrateOptions::search_without_odometry): a log whose ODOM lines cover
+  // few of its steps (orebro: 17 of 236) is integrated mostly without odometry, and says so.
+  std::size_t odometry_intervals = 0;
+  std::size_t searched_steps = 0;
   bool loop_closure = false;
   std::size_t loops = 0;
   std::optional<AlignedErrors> errors;  // when the log has reference poses (P3)

@@ -38,6 +38,7 @@ TEST(IntegrateSimulated, OfficeWithoutOdometryBelowFiveCentimetres) {
   const IntegrationResult r = integrateLog(log, o);
   const AlignedErrors e = errorsOf(log, r);
   EXPECT_EQ(r.odometry_intervals, 0u);
+  EXPECT_EQ(r.searched, r.poses.size() - 1);  // every step placed by the window-search hypotheses
   EXPECT_LT(e.ate_rmse_m, 0.05);  // measured 0.008 m
   EXPECT_GT(r.loops, 0u);
 }
@@ -105,14 +106,16 @@ TEST_P(IntegrateReal, ErrorsAndMapWithinFloors) {
   EXPECT_GT(*rep.map_free_iou, f.min_free_iou);
 }
 
-// Issue 3's targets are ATE 0.10 m on intel and aces; csail, freiburg-101 and fhw guard the rest.
+// Issue 3's targets are ATE 0.10 m on intel and aces; csail, freiburg-101, fhw and orebro guard the rest.
 INSTANTIATE_TEST_SUITE_P(
     Radish, IntegrateReal,
     ::testing::Values(RealFloor{"intel", 0.08, 0.040, 0.62, 0.90},         // measured 0.064 m, 0.036 m, 0.55 deg, 0.934
                       RealFloor{"aces", 0.10, 0.053, 0.40, 0.89},          // measured 0.090 m, 0.048 m, 0.33 deg, 0.925
                       RealFloor{"csail", 0.15, 0.047, 1.25, 0.82},         // measured 0.102 m, 0.041 m, 1.08 deg, 0.869
                       RealFloor{"freiburg_101", 0.075, 0.047, 0.31, 0.87},  // measured 0.061 m, 0.043 m, 0.27 deg, 0.900
-                      RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88}),          // measured 0.140 m, 0.052 m, 0.43 deg, 0.916
+                      RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88},           // measured 0.140 m, 0.052 m, 0.43 deg, 0.916
+                      // ODOM on 17 of 236 steps: the rest placed by window-search hypotheses.
+                      RealFloor{"orebro", 0.75, 0.060, 0.55, 0.70}),       // measured 0.620 m, 0.050 m, 0.45 deg, 0.741
     [](const auto& info) { return std::string(info.param.dataset); });
 
 // Killing a run at any moment leaves no partial output: every file under its final name is the

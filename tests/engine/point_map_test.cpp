@@ -92,5 +92,57 @@ TEST(PointMap, BadOptionsAreAnError) {
   EXPECT_THROW(o.validate(), InvalidArgument);
 }
 
+// The window search finds a scan 2.5 m and 70 degrees from the map's first scan with no prior at all,
+// and the refinement from its best candidate lands on the truth.
+TEST(PoseSearch, FindsAFarMotionWithoutAPrior) {
+  const auto room = testing::irregularRoom();
+  const Pose2 map_pose(2, 2, 0.3), other(5, 3, 2.5);
+  // In the frame of the first scan: two 180-degree scans that see most of the room.
+  const PointMap map({scanPoints(testing::castFreeSpace(room, map_pose)),
+                      scanPoints(testing::castFreeSpace(room, other)).transformed(map_pose.inverse() * other)});
+  const Pose2 truth = map_pose.inverse() * Pose2(4.0, 3.5, 0.3 + degToRad(70));
+  const ScanPoints scan = scanPoints(testing::castFreeSpace(room, map_pose * truth));
+  const std::vector<PoseCandidate> c = searchScanOnMap(map, scan, Pose2());
+  ASSERT_FALSE(c.empty());
+  EXPECT_LE(c.size(), PoseSearchOptions{}.candidates);
+  for (std::size_t k = 1; k < c.size(); ++k) EXPECT_LE(c[k].score, c[k - 1].score);
+  const PoseError coarse = poseError(truth, c[0].T_map_scan);
+  EXPECT_LT(coarse.trans, 0.15);
+  EXPECT_LT(coarse.rot, degToRad(2.5));
+  const PointMatchResult r = matchScanToMap(map, scan, c[0].T_map_scan);
+  ASSERT_TRUE(r.ok);
+  EXPECT_LT(poseError(truth, r.T_map_scan).trans, 0.01);
+  EXPECT_LT(poseError(truth, r.T_map_scan).rot, degToRad(0.2));
+  // A window that does not hold the truth does not find it.
+  PoseSearchOptions narrow;
+  narrow.window_translation = 0.5;
+  narrow.window_rotation = degToRad(20);
+  for (const PoseCandidate& p : searchScanOnMap(map, scan, Pose2(), narrow)) {
+    EXPECT_LE(std::abs(p.T_map_scan.theta), degToRad(20) + 1e-9);
+    EXPECT_LE(std::max(std::abs(p.T_map_scan.x), std::abs(p.T_map_scan.y)), 0.5 + 1e-9);
+    EXPECT_GT(poseError(truth, p.T_map_scan).trans, 0.5);
+  }
+}
+
+TEST(PoseSearch, EmptyInputsAndBadOptions) {
+  const auto room = testing::irregularRoom();
+  const ScanPoints scan = scanPoints(testing::castFreeSpace(room, Pose2(2, 2, 0)));
+  const PointMap map({scan});
+  EXPECT_TRUE(searchScanOnMap(map, ScanPoints{}, Pose2()).empty());
+  EXPECT_TRUE(searchScanOnMap(PointMap({}), scan, Pose2()).empty());
+  PoseSearchOptions o;
+  o.resolution = 0;
+  EXPECT_THROW(searchScanOnMap(map, scan, Pose2(), o), InvalidArgument);
+  o = {};
+  o.window_rotation = 4;
+  EXPECT_THROW(searchScanOnMap(map, scan, Pose2(), o), InvalidArgument);
+  o = {};
+  o.candidates = 0;
+  EXPECT_THROW(searchScanOnMap(map, scan, Pose2(), o), InvalidArgument);
+  o = {};
+  o.max_cells = 100;  // the room needs thousands of 10 cm cells
+  EXPECT_THROW(searchScanOnMap(map, scan, Pose2(), o), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace selfloc
