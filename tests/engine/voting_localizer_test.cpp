@@ -30,20 +30,30 @@ PartialMap viewFrom(const Pose2& truth, const std::vector<int>& walls) {
   return testing::mapOf(testing::transformed(part, truth.inverse()));
 }
 
-TEST(VotingLocalizer, FindsACutOutPartialMapExactly) {
-  const VotingLocalizer loc(floorMap());
+// Views of walls {0, 1, 2, 3, 4, 9, 10} from three poses, each of which `loc` must find exactly;
+// `check` then sees the result and every candidate.
+template <class Check>
+void expectCutOutViewsFoundExactly(const VotingLocalizer& loc, Check&& check) {
   for (const Pose2& truth : {Pose2(1.5, 1.2, 0.4), Pose2(5.0, 3.5, -2.5), Pose2(3.0, 4.0, kPi)}) {
+    SCOPED_TRACE(::testing::Message() << "truth " << truth.x << " " << truth.y << " " << truth.theta);
     std::vector<LocalizationCandidate> all;
     const LocalizationResult r = loc.localize(viewFrom(truth, {0, 1, 2, 3, 4, 9, 10}), &all);
     ASSERT_TRUE(r.found);
     const PoseError e = poseError(truth, r.pose);
-    EXPECT_LT(e.trans, 1e-6) << truth.x << " " << truth.y;
+    EXPECT_LT(e.trans, 1e-6);
     EXPECT_LT(e.rot, 1e-6);
+    ASSERT_FALSE(all.empty());
+    check(r, all);
+  }
+}
+
+TEST(VotingLocalizer, FindsACutOutPartialMapExactly) {
+  expectCutOutViewsFoundExactly(VotingLocalizer(floorMap()), [](const LocalizationResult& r, const auto& all) {
     EXPECT_GT(r.hypotheses, 0u);
     EXPECT_GT(r.confidence, 0.2) << "the mirrored room must not explain the view as well";
     ASSERT_GE(all.size(), 2u);
     EXPECT_GE(all[0].score, all[1].score);
-  }
+  });
 }
 
 // The paper's decision: the candidate with the greatest eq. 12 vote wins, and on a clean cut-out view
@@ -51,22 +61,14 @@ TEST(VotingLocalizer, FindsACutOutPartialMapExactly) {
 TEST(VotingLocalizer, TheEq12DecisionFindsACutOutPartialMapExactly) {
   LocalizerOptions o;
   o.decide = LocalizerDecision::SegmentVote;
-  const VotingLocalizer loc(floorMap(), o);
-  for (const Pose2& truth : {Pose2(1.5, 1.2, 0.4), Pose2(5.0, 3.5, -2.5), Pose2(3.0, 4.0, kPi)}) {
-    std::vector<LocalizationCandidate> all;
-    const LocalizationResult r = loc.localize(viewFrom(truth, {0, 1, 2, 3, 4, 9, 10}), &all);
-    ASSERT_TRUE(r.found);
-    const PoseError e = poseError(truth, r.pose);
-    EXPECT_LT(e.trans, 1e-6) << truth.x << " " << truth.y;
-    EXPECT_LT(e.rot, 1e-6);
-    ASSERT_FALSE(all.empty());
+  expectCutOutViewsFoundExactly(VotingLocalizer(floorMap(), o), [](const LocalizationResult& r, const auto& all) {
     for (const auto& c : all) {
       EXPECT_EQ(c.score, c.segment_vote);
       EXPECT_LE(c.segment_vote, all[0].segment_vote);
     }
     EXPECT_EQ(r.score, all[0].segment_vote);
     EXPECT_GT(r.score, 0.0);
-  }
+  });
 }
 
 // A wall with a parallel one 0.25 m behind it, facing the same way (a double wall, or two copies of
