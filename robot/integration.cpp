@@ -47,6 +47,14 @@ struct Start {
   double max_rotation = 0.0;
 };
 
+// A start next to an earlier one ends where that one did: it need not be refined again.
+bool repeatsEarlierStart(const std::vector<Start>& starts, std::size_t i) {
+  const Pose2& t = starts[i].T;
+  return std::any_of(starts.begin(), starts.begin() + static_cast<long>(i), [&](const Start& e) {
+    return std::hypot(e.T.x - t.x, e.T.y - t.y) < 0.01 && std::abs(wrapAngle(e.T.theta - t.theta)) < 0.002;
+  });
+}
+
 struct Refined {
   Pose2 T;
   std::size_t inliers = 0;
@@ -64,11 +72,7 @@ std::optional<Refined> refineBest(const PointMap& submap, const ScanPoints& scan
   std::optional<Refined> best;
   for (std::size_t i = 0; i < starts.size(); ++i) {
     const Start& s = starts[i];
-    // A start next to an earlier one ends where that one did.
-    const auto same = [&](const Start& e) {
-      return std::hypot(e.T.x - s.T.x, e.T.y - s.T.y) < 0.01 && std::abs(wrapAngle(e.T.theta - s.T.theta)) < 0.002;
-    };
-    if (std::any_of(starts.begin(), starts.begin() + static_cast<long>(i), same)) continue;
+    if (repeatsEarlierStart(starts, i)) continue;
     const PointMatchResult pm = matchScanToMap(submap, scan, s.T, options, prior);
     if (!pm.ok || pm.inlier_fraction < min_inliers) continue;
     if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= max_shift ||
@@ -105,6 +109,68 @@ double freeConflict(const std::vector<PartialMap>& maps, const std::vector<ScanP
     total += points[j].size();
   }
   return total ? static_cast<double>(conflict) / static_cast<double>(total) : 0.0;
+}
+
+// A step without odometry placed by hypotheses (IntegrateOptions::search_without_odometry): the
+// corner match gated around the last motion, the last motion itself, the prior-free corner match and
+// the best poses of a window search on the submap of the scans before k, each refined on that
+// submap and judged by the returns that agree less those that contradict, less a little for an
+// unlikely motion. Empty when none holds.
+std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMap& local, const IntegrationResult& out,
+                                         const std::vector<ScanPoints>& points, std::size_t k,
+                                         const std::optional<Prior>& prior, const IntegrateOptions& options) {
+  const Pose2 to_prev = out.poses[k - 1].inverse();
+  const double rotation_gate = degToRad(options.prior_max_rotation_deg);
+  std::vector<Start> starts;
+  if (prior) {
+    const MatchResult g = matcher.match(local, out.maps[k], prior);
+    if (g.found) starts.push_back({g.T_1_2, rotation_gate});
+  }
+  const std::size_t gated_end = starts.size();  // the corner match gated around the last motion
+  if (prior) starts.push_back({prior->T_1_2, rotation_gate});
+  const MatchResult f = matcher.match(local, out.maps[k]);  // the paper's prior-free integration
+  if (f.found) starts.push_back({f.T_1_2, rotation_gate});
+  const std::size_t first_p = k > options.submap_scans ? k - options.submap_scans : 0;
+  std::vector<ScanPoints> around;
+  for (std::size_t j = first_p; j < k; ++j) around.push_back(points[j].transformed(to_prev * out.poses[j]));
+  const PointMap submap(around, options.point_map);
+  for (const PoseCandidate& c : searchScanOnMap(submap, points[k], Pose2(), options.search))
+    starts.push_back({c.T_map_scan, rotation_gate});
+  const std::size_t first_c = k > options.search_conflict_scans ? k - options.search_conflict_scans : 0;
+  const Pose2 guess = prior ? prior->T_1_2 : Pose2();
+  std::optional<Refined> best;
+  double best_score = 0.0;
+  bool best_is_gated = false;
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const Start& s = starts[i];
+    if (repeatsEarlierStart(starts, i)) continue;
+    // Turned further than the search window: in a corridor, most often its mirror image.
+    if (std::abs(s.T.theta) > options.search.window_rotation) continue;
+    const PointMatchResult pm = matchScanToMap(submap, points[k], s.T, options.point_match);
+    if (!pm.ok || pm.inlier_fraction < options.search_min_inliers) continue;
+    if (std::abs(pm.T_map_scan.theta) > options.search.window_rotation) continue;
+    if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= options.submap_max_shift ||
+        std::abs(wrapAngle(pm.T_map_scan.theta - s.T.theta)) >= s.max_rotation)
+      continue;
+    const double conflict =
+        freeConflict(out.maps, points, out.poses, first_c, k, pm.T_map_scan, options.search_free_margin);
+    const double score = pm.inlier_fraction - options.search_conflict_weight * conflict -
+                         options.search_motion_weight_rotation * std::abs(pm.T_map_scan.theta) -
+                         options.search_motion_weight_translation *
+                             std::hypot(pm.T_map_scan.x - guess.x, pm.T_map_scan.y - guess.y);
+    // Against the corner match around the last motion, another pose needs a margin: along a
+    // regular path that match is usually right, and a corridor offers aliases as good to within a
+    // few returns (selfloc's simulated office: one a door further, 2 m off, without the margin).
+    const double margin = best_is_gated && i >= gated_end ? options.search_guess_margin : 0.0;
+    if (!best || score > best_score + margin) {
+      best = Refined{pm.T_map_scan, pm.inliers, pm.hessian}, best_score = score;
+      best_is_gated = i < gated_end;
+    }
+    // The corner match around the last motion holds the scan well: a regular path, no search
+    // (and no alias of a periodic corridor to pick).
+    if (i + 1 == gated_end && best && pm.inlier_fraction >= options.search_trigger_inliers) break;
+  }
+  return best;
 }
 
 }  // namespace
@@ -162,63 +228,8 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
       fallback_motion = p.T_1_2;
     }
     if (!measured_prior && options.submap && options.search_without_odometry) {
-      // No odometry for this step: hypotheses, each refined on the submap, judged by the returns that
-      // agree less those that contradict, less a little for an unlikely motion.
-      const double rotation_gate = degToRad(options.prior_max_rotation_deg);
-      std::vector<Start> starts;
-      if (prior) {
-        const MatchResult g = matcher.match(local, out.maps[k], prior);
-        if (g.found) starts.push_back({g.T_1_2, rotation_gate});
-      }
-      const std::size_t gated_end = starts.size();  // the corner match gated around the last motion
-      if (prior) starts.push_back({prior->T_1_2, rotation_gate});
-      const MatchResult f = matcher.match(local, out.maps[k]);  // the paper's prior-free integration
-      if (f.found) starts.push_back({f.T_1_2, rotation_gate});
-      const std::size_t first_p = k > options.submap_scans ? k - options.submap_scans : 0;
-      std::vector<ScanPoints> around;
-      for (std::size_t j = first_p; j < k; ++j) around.push_back(points[j].transformed(to_prev * out.poses[j]));
-      const PointMap submap(around, options.point_map);
-      for (const PoseCandidate& c : searchScanOnMap(submap, points[k], Pose2(), options.search))
-        starts.push_back({c.T_map_scan, rotation_gate});
-      const std::size_t first_c = k > options.search_conflict_scans ? k - options.search_conflict_scans : 0;
-      const Pose2 guess = prior ? prior->T_1_2 : Pose2();
-      std::optional<Refined> best;
-      double best_score = 0.0;
-      bool best_is_gated = false;
-      for (std::size_t i = 0; i < starts.size(); ++i) {
-        const Start& s = starts[i];
-        const auto same = [&](const Start& e) {
-          return std::hypot(e.T.x - s.T.x, e.T.y - s.T.y) < 0.01 && std::abs(wrapAngle(e.T.theta - s.T.theta)) < 0.002;
-        };
-        if (std::any_of(starts.begin(), starts.begin() + static_cast<long>(i), same)) continue;
-        // Turned further than the search window: in a corridor, most often its mirror image.
-        if (std::abs(s.T.theta) > options.search.window_rotation) continue;
-        const PointMatchResult pm = matchScanToMap(submap, points[k], s.T, options.point_match);
-        if (!pm.ok || pm.inlier_fraction < options.search_min_inliers) continue;
-        if (std::abs(pm.T_map_scan.theta) > options.search.window_rotation) continue;
-        if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= options.submap_max_shift ||
-            std::abs(wrapAngle(pm.T_map_scan.theta - s.T.theta)) >= s.max_rotation)
-          continue;
-        const double conflict =
-            freeConflict(out.maps, points, out.poses, first_c, k, pm.T_map_scan, options.search_free_margin);
-        const double score = pm.inlier_fraction - options.search_conflict_weight * conflict -
-                             options.search_motion_weight_rotation * std::abs(pm.T_map_scan.theta) -
-                             options.search_motion_weight_translation *
-                                 std::hypot(pm.T_map_scan.x - guess.x, pm.T_map_scan.y - guess.y);
-        // Against the corner match around the last motion, another pose needs a margin: along a
-        // regular path that match is usually right, and a corridor offers aliases as good to within a
-        // few returns (selfloc's simulated office: one a door further, 2 m off, without the margin).
-        const double margin = best_is_gated && i >= gated_end ? options.search_guess_margin : 0.0;
-        if (!best || score > best_score + margin) {
-          best = Refined{pm.T_map_scan, pm.inliers, pm.hessian}, best_score = score;
-          best_is_gated = i < gated_end;
-        }
-        // The corner match around the last motion holds the scan well: a regular path, no search
-        // (and no alias of a periodic corridor to pick).
-        if (i + 1 == gated_end && best && pm.inlier_fraction >= options.search_trigger_inliers) break;
-      }
       ++out.searched;
-      if (best) {
+      if (const auto best = placeByHypotheses(matcher, local, out, points, k, prior, options)) {
         out.poses[k] = out.poses[k - 1] * best->T;
         out.step_hessian[k] = best->hessian;
       } else {
