@@ -31,6 +31,8 @@ void IntegrateOptions::validate() const {
   if (!(search_guess_margin >= 0)) throw InvalidArgument("search_guess_margin must be >= 0");
   if (!(search_trigger_inliers >= 0 && search_trigger_inliers <= 1))
     throw InvalidArgument("search_trigger_inliers must be in [0, 1]");
+  if (!(alternative_margin >= 0 && alternative_min_distance > 0))
+    throw InvalidArgument("alternative_margin must be >= 0 and alternative_min_distance > 0");
   if (search_conflict_scans < 1) throw InvalidArgument("search_conflict_scans must be >= 1");
   search.validate();
   extraction.validate();
@@ -115,10 +117,12 @@ double freeConflict(const std::vector<PartialMap>& maps, const std::vector<ScanP
 // corner match gated around the last motion, the last motion itself, the prior-free corner match and
 // the best poses of a window search on the submap of the scans before k, each refined on that
 // submap and judged by the returns that agree less those that contradict, less a little for an
-// unlikely motion. Empty when none holds.
+// unlikely motion. Empty when none holds. `alternatives`: the other placements that score almost as
+// well, far enough from the winner (IntegrateOptions::alternative_margin).
 std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMap& local, const IntegrationResult& out,
                                          const std::vector<ScanPoints>& points, std::size_t k,
-                                         const std::optional<Prior>& prior, const IntegrateOptions& options) {
+                                         const std::optional<Prior>& prior, const IntegrateOptions& options,
+                                         std::vector<StepAlternative>& alternatives) {
   const Pose2 to_prev = out.poses[k - 1].inverse();
   const double rotation_gate = degToRad(options.prior_max_rotation_deg);
   std::vector<Start> starts;
@@ -141,6 +145,7 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
   std::optional<Refined> best;
   double best_score = 0.0;
   bool best_is_gated = false;
+  std::vector<std::pair<double, Pose2>> scored;  // every refined placement, in the order of the starts
   for (std::size_t i = 0; i < starts.size(); ++i) {
     const Start& s = starts[i];
     if (repeatsEarlierStart(starts, i)) continue;
@@ -158,6 +163,7 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
                          options.search_motion_weight_rotation * std::abs(pm.T_map_scan.theta) -
                          options.search_motion_weight_translation *
                              std::hypot(pm.T_map_scan.x - guess.x, pm.T_map_scan.y - guess.y);
+    scored.emplace_back(score, pm.T_map_scan);
     // Against the corner match around the last motion, another pose needs a margin: along a
     // regular path that match is usually right, and a corridor offers aliases as good to within a
     // few returns (selfloc's simulated office: one a door further, 2 m off, without the margin).
@@ -169,6 +175,19 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
     // The corner match around the last motion holds the scan well: a regular path, no search
     // (and no alias of a periodic corridor to pick).
     if (i + 1 == gated_end && best && pm.inlier_fraction >= options.search_trigger_inliers) break;
+  }
+  alternatives.clear();
+  if (!best) return best;
+  // Best first; ties keep the order of the starts, so the result does not depend on anything else.
+  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  const auto far = [&](const Pose2& a, const Pose2& b) {
+    return std::hypot(a.x - b.x, a.y - b.y) >= options.alternative_min_distance;
+  };
+  for (const auto& [score, T] : scored) {
+    if (score < best_score - options.alternative_margin) break;
+    bool apart = far(T, best->T);
+    for (const StepAlternative& a : alternatives) apart = apart && far(T, a.T);
+    if (apart) alternatives.push_back({T, best_score - score});
   }
   return best;
 }
@@ -191,6 +210,7 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
   out.poses.assign(n, Pose2());
   out.fallback.assign(n, false);
   out.step_hessian.assign(n, Eigen::Matrix3d::Zero());
+  out.step_alternatives.assign(n, {});
   std::vector<ScanPoints> points;
   points.reserve(n);
   for (const PartialMap& m : out.maps) points.push_back(scanPoints(m.free_space));
@@ -229,7 +249,7 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
     }
     if (!measured_prior && options.submap && options.search_without_odometry) {
       ++out.searched;
-      if (const auto best = placeByHypotheses(matcher, local, out, points, k, prior, options)) {
+      if (const auto best = placeByHypotheses(matcher, local, out, points, k, prior, options, out.step_alternatives[k])) {
         out.poses[k] = out.poses[k - 1] * best->T;
         out.step_hessian[k] = best->hessian;
       } else {
@@ -296,13 +316,14 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
     if (progress) progress(k + 1, n);
   }
   if (options.loop_closure) {
-    LoopClosureResult lc = closeLoops({out.maps, points, out.fallback, out.step_hessian}, out.poses, matcher, options.loops,
+    LoopClosureResult lc = closeLoops({out.maps, points, out.fallback, out.step_hessian, &out.step_alternatives}, out.poses, matcher, options.loops,
                                       options.point_map, options.point_match, options.threads);
     out.poses = std::move(lc.poses);
     out.loop_edges = std::move(lc.loop_edges);
     out.loops = out.loop_edges.size();
     out.loops_tried = lc.tried;
     out.loops_relocalized = lc.relocalized;
+    out.alternatives_taken = lc.alternatives_taken;
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

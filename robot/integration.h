@@ -99,6 +99,13 @@ struct IntegrateOptions {
   double search_motion_weight_translation = 0.03;  // per metre
   double search_guess_margin = 0.05;
   double search_trigger_inliers = 0.9;
+  // The other placements of such a step that score within `alternative_margin` of the winner and lie
+  // at least `alternative_min_distance` metres from it (and from each other) are kept as
+  // alternatives: in a periodic corridor the right one is often second by a few returns (orebro's
+  // step 17: staying put scores 0.70, the true 2 m ahead 0.62), and only a loop can tell them apart
+  // (LoopClosureOptions::alternative_cost_ratio).
+  double alternative_margin = 0.12;
+  double alternative_min_distance = 0.5;
   PointMapOptions point_map;
   PointMatchOptions point_match;
   laser::SegmentExtractionOptions extraction;
@@ -113,6 +120,9 @@ struct IntegrationResult {
   // Per scan k > 0: the Hessian of the point refinement that placed it (PointMatchResult::hessian, in
   // scan k-1's frame); zero when the step was not refined on points.
   std::vector<Eigen::Matrix3d> step_hessian;
+  // Per scan k > 0: other placements of scan k in scan k-1's frame (IntegrateOptions::alternative_margin).
+  std::vector<std::vector<StepAlternative>> step_alternatives;
+  std::size_t alternatives_taken = 0;  // steps loop closure moved to one of their alternatives
   std::size_t fallbacks = 0;
   std::size_t odometry_intervals = 0;  // intervals with an odometry prior
   std::size_t searched = 0;            // steps placed by hypotheses (search_without_odometry)

@@ -24,6 +24,8 @@ void LoopClosureOptions::validate() const {
   if (!(sequential_sigma_translation > 0 && sequential_sigma_rotation > 0 && fallback_sigma_translation > 0 &&
         fallback_sigma_rotation > 0 && loop_sigma_translation > 0 && loop_sigma_rotation > 0))
     throw InvalidArgument("pose graph sigmas must be > 0");
+  if (!(alternative_cost_ratio >= 0 && alternative_cost_ratio <= 1 && alternative_cost_tie >= 0))
+    throw InvalidArgument("loop alternative_cost_ratio must be in [0, 1] and alternative_cost_tie >= 0");
   localizer.validate();
 }
 
@@ -216,14 +218,76 @@ class LoopFinder {
   std::size_t localizer_end_ = 0;
 };
 
-std::vector<Pose2> optimize(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
-                            const std::vector<Pose2>& poses, const PoseGraphOptions& po) {
+PoseGraphResult optimizeGraph(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
+                              const std::vector<Pose2>& poses, const PoseGraphOptions& po) {
   std::vector<CovarianceEdge> edges = sequential;
   edges.insert(edges.end(), loops.begin(), loops.end());
-  return optimizePoseGraph(poses, edges, po).poses;
+  return optimizePoseGraph(poses, edges, po);
+}
+
+std::vector<Pose2> optimize(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
+                            const std::vector<Pose2>& poses, const PoseGraphOptions& po) {
+  return optimizeGraph(sequential, loops, poses, po).poses;
 }
 
 }  // namespace
+
+std::size_t takeAlternatives(const std::vector<std::vector<StepAlternative>>& alternatives, const LoopClosureOptions& o,
+                             std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
+                             std::vector<Pose2>& poses, int threads) {
+  if (o.alternative_cost_ratio <= 0 || loops.empty()) return 0;
+  PoseGraphOptions po;
+  po.threads = threads > 0 ? threads : 1;
+  // The loops' robust scale, as in the last passes of closeLoops: one wrong loop left in the graph
+  // then cannot buy a move alone.
+  po.loop_loss_scale = 3.0;
+  PoseGraphResult current = optimizeGraph(sequential, loops, poses, po);
+  const std::size_t steps = std::min(sequential.size() + 1, alternatives.size());
+  std::vector<bool> moved(steps, false);  // a step moves once: its alternatives were relative to the first placement
+  std::size_t taken = 0;
+  for (;;) {
+    struct Trial {
+      std::size_t k;
+      StepAlternative alternative;
+      PoseGraphResult result;
+    };
+    std::vector<Trial> trials;
+    for (std::size_t k = 1; k < steps; ++k) {
+      if (moved[k]) continue;
+      for (const StepAlternative& alternative : alternatives[k]) {
+        std::vector<CovarianceEdge> trial = sequential;
+        trial[k - 1].T_from_to = alternative.T;
+        // From the current estimate, and with the later poses carried along rigidly by the
+        // alternative: either can be the nearer basin.
+        PoseGraphResult r = optimizeGraph(trial, loops, current.poses, po);
+        std::vector<Pose2> carried = current.poses;
+        const Pose2 carry = (carried[k - 1] * alternative.T) * carried[k].inverse();
+        for (std::size_t i = k; i < carried.size(); ++i) carried[i] = carry * carried[i];
+        if (PoseGraphResult c = optimizeGraph(trial, loops, carried, po); c.final_cost < r.final_cost) r = std::move(c);
+        if (r.final_cost < o.alternative_cost_ratio * current.final_cost)
+          trials.push_back({k, alternative, std::move(r)});
+      }
+    }
+    if (trials.empty()) break;
+    std::optional<Trial> best;
+    double lowest = trials.front().result.final_cost;
+    for (const Trial& t : trials) lowest = std::min(lowest, t.result.final_cost);
+    // Among the ties the earliest step: an alias corrupts the submaps the steps after it are placed
+    // on, so they offer the same displacement as their alternative (orebro: step 17 aliased, 18 to 25
+    // each offer the same 2 m); only the first of them explains all the others.
+    for (Trial& t : trials)
+      if (t.result.final_cost <= lowest * (1 + o.alternative_cost_tie)) {
+        best = std::move(t);
+        break;
+      }
+    sequential[best->k - 1].T_from_to = best->alternative.T;
+    moved[best->k] = true;
+    current = std::move(best->result);
+    ++taken;
+  }
+  if (taken) poses = current.poses;
+  return taken;
+}
 
 LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> poses, const Matcher& matcher,
                              const LoopClosureOptions& o, const PointMapOptions& pmo,
@@ -278,6 +342,7 @@ LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> pose
     out.loop_edges = loops;
     poses = optimized;
   }
+  if (in.alternatives) out.alternatives_taken = takeAlternatives(*in.alternatives, o, sequential, out.loop_edges, poses, threads);
   out.poses = poses;
   return out;
 }

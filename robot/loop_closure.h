@@ -73,7 +73,22 @@ struct LoopClosureOptions {
   // After optimizing, a loop edge the graph disagrees with by more than this is dropped.
   double consistency_translation = 0.3;  // metres
   double consistency_rotation_deg = 3.0;
+  // A step with alternative placements (LoopClosureInput::alternatives) is moved to the one under
+  // which the optimized graph's cost falls below `alternative_cost_ratio` of its cost with the step as
+  // placed: a sequential edge aliased by a corridor section is confident, so the loops cannot stretch
+  // it and instead bend the path around it (0: never). One at a time, the best first; of the
+  // alternatives whose costs are within `alternative_cost_tie` (relative) of the best, the earliest
+  // step's, since the graph often cannot tell which step of a run was aliased.
+  double alternative_cost_ratio = 0.7;
+  double alternative_cost_tie = 0.05;
   void validate() const;  // throws InvalidArgument
+};
+
+// Another placement of a sequential step: scan k in scan k-1's frame, and how much less its
+// hypothesis scored than the one taken (IntegrateOptions::alternative_margin).
+struct StepAlternative {
+  Pose2 T;
+  double deficit = 0.0;
 };
 
 struct LoopClosureInput {
@@ -81,6 +96,9 @@ struct LoopClosureInput {
   const std::vector<ScanPoints>& points;   // per scan, own frame
   const std::vector<bool>& fallback;       // per scan: the sequential step kept its prior
   const std::vector<Eigen::Matrix3d>& step_hessian;  // per scan: IntegrationResult::step_hessian
+  // Per scan k > 0, or none: other placements of scan k in scan k-1's frame
+  // (IntegrationResult::step_alternatives).
+  const std::vector<std::vector<StepAlternative>>* alternatives = nullptr;
 };
 
 struct LoopClosureResult {
@@ -88,6 +106,7 @@ struct LoopClosureResult {
   std::vector<CovarianceEdge> loop_edges;  // the loop edges of the final graph
   std::size_t tried = 0;             // candidates verified
   std::size_t relocalized = 0;       // of which proposed by relocalization
+  std::size_t alternatives_taken = 0;  // steps moved to an alternative placement
 };
 
 // Closes loops over `poses` (world frame, one per scan). `matcher` integrates the candidates' segment
@@ -95,5 +114,13 @@ struct LoopClosureResult {
 LoopClosureResult closeLoops(const LoopClosureInput& input, std::vector<Pose2> poses, const Matcher& matcher,
                              const LoopClosureOptions& options, const PointMapOptions& point_map,
                              const PointMatchOptions& point_match, int threads);
+
+// Moves sequential steps to their alternative placements (`alternatives[k]`: scan k in scan k-1's
+// frame; edge k-1 of `sequential` is step k) where that lets the graph agree with `loops` much better
+// (LoopClosureOptions::alternative_cost_ratio), the best first, until none does. Updates `sequential`
+// and, when a step moved, `poses` to the optimized graph; returns how many steps moved.
+std::size_t takeAlternatives(const std::vector<std::vector<StepAlternative>>& alternatives,
+                             const LoopClosureOptions& options, std::vector<CovarianceEdge>& sequential,
+                             const std::vector<CovarianceEdge>& loops, std::vector<Pose2>& poses, int threads);
 
 }  // namespace selfloc

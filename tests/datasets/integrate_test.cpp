@@ -115,7 +115,7 @@ INSTANTIATE_TEST_SUITE_P(
                       RealFloor{"freiburg_101", 0.075, 0.047, 0.31, 0.87},  // measured 0.061 m, 0.043 m, 0.27 deg, 0.900
                       RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88},           // measured 0.140 m, 0.052 m, 0.43 deg, 0.916
                       // ODOM on 17 of 236 steps: the rest placed by window-search hypotheses.
-                      RealFloor{"orebro", 0.75, 0.060, 0.55, 0.70}),       // measured 0.620 m, 0.050 m, 0.45 deg, 0.741
+                      RealFloor{"orebro", 0.40, 0.045, 0.47, 0.78}),       // measured 0.360 m, 0.037 m, 0.39 deg, 0.821
     [](const auto& info) { return std::string(info.param.dataset); });
 
 // Killing a run at any moment leaves no partial output: every file under its final name is the
