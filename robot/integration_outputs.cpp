@@ -42,6 +42,7 @@ IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult&
   r.odometry = odometry;
   r.odometry_intervals = result.odometry_intervals;
   r.searched_steps = result.searched;
+  r.alternatives_taken = result.alternatives_taken;
   if (has_reference && r.scans >= 2) {
     const std::vector<double> stamps = scanStamps(log);
     Trajectory est;
@@ -70,6 +71,7 @@ std::string reportJson(const IntegrationReport& r) {
       .field("odometry_intervals", r.odometry_intervals)
       .field("intervals", r.scans > 0 ? r.scans - 1 : 0)
       .field("searched_steps", r.searched_steps)
+      .field("alternatives_taken", r.alternatives_taken)
       .field("loop_closure", r.loop_closure)
       .field("loop_edges", r.loops);
   if (r.errors) writeErrorFields(w, *r.errors);

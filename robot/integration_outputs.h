@@ -33,6 +33,7 @@ struct IntegrationReport {
   // few of its steps (orebro: 17 of 236) is integrated mostly without odometry, and says so.
   std::size_t odometry_intervals = 0;
   std::size_t searched_steps = 0;
+  std::size_t alternatives_taken = 0;  // searched steps loop closure moved to another placement
   bool loop_closure = false;
   std::size_t loops = 0;
   std::optional<AlignedErrors> errors;  // when the log has reference poses (P3)
