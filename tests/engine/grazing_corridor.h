@@ -75,4 +75,19 @@ inline VoteGridOptions plainVoteOptions() {
   return o;
 }
 
+// The corridor of `seed` driven into a default vote grid and into a plain one (the grid before its
+// grazing-incidence measures), for the tests that compare the two.
+struct DrivenCorridor {
+  GrazingCorridor corridor;
+  VoteGrid grid;
+  VoteGrid plain{plainVoteOptions()};
+};
+inline DrivenCorridor driveCorridor(unsigned seed) {
+  DrivenCorridor d;
+  d.corridor.seed = seed;
+  d.corridor.drive(d.grid);
+  d.corridor.drive(d.plain);
+  return d;
+}
+
 }  // namespace selfloc::testing

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_maps.h"
+
 #include <random>
 
 namespace selfloc {
@@ -11,13 +13,7 @@ constexpr double kPi = std::numbers::pi;
 
 // A square loop of 40 poses: exact relative measurements recover the poses exactly from a drifted start.
 TEST(PoseGraph, ExactMeasurementsRecoverTheTruth) {
-  std::vector<Pose2> truth;
-  for (int k = 0; k < 40; ++k) {
-    const int side = k / 10, step = k % 10;
-    Pose2 p(0, 0, 0);
-    for (int s = 0; s < side; ++s) p = p * Pose2(5, 0, kPi / 2);
-    truth.push_back(p * Pose2(0.5 * step, 0, 0));
-  }
+  const std::vector<Pose2> truth = testing::squareLoop();
   std::vector<PoseEdge> edges;
   for (std::size_t k = 1; k < truth.size(); ++k) edges.push_back({k - 1, k, relativePose(truth[k - 1], truth[k])});
   edges.push_back({39, 0, relativePose(truth[39], truth[0]), 0.1, 0.03, true});

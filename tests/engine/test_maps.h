@@ -65,4 +65,16 @@ inline FreeSpace castFreeSpace(const std::vector<Segment>& walls, const Pose2& p
   return f;
 }
 
+// A robot driving a 5 m square, 10 poses of 0.5 m a side, turning left at each corner: the truth of
+// the pose graph tests, whose loop closes from pose 39 back to pose 0.
+inline std::vector<Pose2> squareLoop() {
+  std::vector<Pose2> truth;
+  for (int k = 0; k < 40; ++k) {
+    Pose2 p(0, 0, 0);
+    for (int s = 0; s < k / 10; ++s) p = p * Pose2(5, 0, std::numbers::pi / 2);
+    truth.push_back(p * Pose2(0.5 * (k % 10), 0, 0));
+  }
+  return truth;
+}
+
 }  // namespace selfloc::testing

@@ -389,12 +389,7 @@ TEST(Vectorize, SeamsOfUnknownCellsInFrontOfAWallAreFilled) {
 TEST(Vectorize, GrazingCorridorIsOneSegmentPerWall) {
   for (const unsigned seed : {5u, 6u, 7u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    testing::GrazingCorridor corridor;
-    corridor.seed = seed;
-    VoteGrid g;
-    corridor.drive(g);
-    VoteGrid plain(testing::plainVoteOptions());
-    corridor.drive(plain);
+    const auto [corridor, g, plain] = testing::driveCorridor(seed);
     VectorizeOptions before;
     before.close_obstacle_gaps = false;
     before.fill_seams = false;

@@ -420,12 +420,7 @@ double obstacleColumns(const VoteGrid& g, double y, double x0, double x1) {
 // each wall was broken in 6 to 15 places (seeds 5-7).
 TEST(VoteGrid, WallsSeenAtGrazingIncidenceAreContinuousLines) {
   for (const unsigned seed : {5u, 6u, 7u}) {
-    testing::GrazingCorridor corridor;
-    corridor.seed = seed;
-    VoteGrid g;
-    corridor.drive(g);
-    VoteGrid plain(testing::plainVoteOptions());
-    corridor.drive(plain);
+    const auto [corridor, g, plain] = testing::driveCorridor(seed);
     for (const double y : {corridor.half_width, -corridor.half_width}) {
       SCOPED_TRACE("seed " + std::to_string(seed) + ", wall y = " + std::to_string(y));
       EXPECT_EQ(obstacleGaps(g, y, 2.0, 9.0), 0);
