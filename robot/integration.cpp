@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "engine/error.h"
@@ -28,7 +29,8 @@ void IntegrateOptions::validate() const {
         search_motion_weight_translation >= 0))
     throw InvalidArgument("search conflict and motion weights and search_free_margin must be >= 0");
   if (!(search_min_inliers >= 0 && search_min_inliers <= 1)) throw InvalidArgument("search_min_inliers must be in [0, 1]");
-  if (!(search_guess_margin >= 0)) throw InvalidArgument("search_guess_margin must be >= 0");
+  if (!(search_guess_margin >= 0 && search_restart_offset >= 0 && search_restart_rotation_deg >= 0))
+    throw InvalidArgument("search_guess_margin and the search restart offsets must be >= 0");
   if (!(search_trigger_inliers >= 0 && search_trigger_inliers <= 1))
     throw InvalidArgument("search_trigger_inliers must be in [0, 1]");
   if (!(alternative_margin >= 0 && alternative_min_distance > 0))
@@ -146,17 +148,20 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
   double best_score = 0.0;
   bool best_is_gated = false;
   std::vector<std::pair<double, Pose2>> scored;  // every refined placement, in the order of the starts
-  for (std::size_t i = 0; i < starts.size(); ++i) {
+  std::size_t restarts_begin = std::numeric_limits<std::size_t>::max();  // the local restarts, below
+  // Refines start i and scores it; true when it is the corner match around the last motion and holds
+  // the scan so well that no other start need be tried.
+  const auto consider = [&](std::size_t i) {
     const Start& s = starts[i];
-    if (repeatsEarlierStart(starts, i)) continue;
+    if (repeatsEarlierStart(starts, i)) return false;
     // Turned further than the search window: in a corridor, most often its mirror image.
-    if (std::abs(s.T.theta) > options.search.window_rotation) continue;
+    if (std::abs(s.T.theta) > options.search.window_rotation) return false;
     const PointMatchResult pm = matchScanToMap(submap, points[k], s.T, options.point_match);
-    if (!pm.ok || pm.inlier_fraction < options.search_min_inliers) continue;
-    if (std::abs(pm.T_map_scan.theta) > options.search.window_rotation) continue;
+    if (!pm.ok || pm.inlier_fraction < options.search_min_inliers) return false;
+    if (std::abs(pm.T_map_scan.theta) > options.search.window_rotation) return false;
     if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= options.submap_max_shift ||
         std::abs(wrapAngle(pm.T_map_scan.theta - s.T.theta)) >= s.max_rotation)
-      continue;
+      return false;
     const double conflict =
         freeConflict(out.maps, points, out.poses, first_c, k, pm.T_map_scan, options.search_free_margin);
     const double score = pm.inlier_fraction - options.search_conflict_weight * conflict -
@@ -167,14 +172,27 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
     // Against the corner match around the last motion, another pose needs a margin: along a
     // regular path that match is usually right, and a corridor offers aliases as good to within a
     // few returns (selfloc's simulated office: one a door further, 2 m off, without the margin).
-    const double margin = best_is_gated && i >= gated_end ? options.search_guess_margin : 0.0;
+    const double margin = (best_is_gated && i >= gated_end) || i >= restarts_begin ? options.search_guess_margin : 0.0;
     if (!best || score > best_score + margin) {
       best = Refined{pm.T_map_scan, pm.inliers, pm.hessian}, best_score = score;
       best_is_gated = i < gated_end;
     }
     // The corner match around the last motion holds the scan well: a regular path, no search
     // (and no alias of a periodic corridor to pick).
-    if (i + 1 == gated_end && best && pm.inlier_fraction >= options.search_trigger_inliers) break;
+    return i + 1 == gated_end && pm.inlier_fraction >= options.search_trigger_inliers;
+  };
+  bool settled = false;
+  for (std::size_t i = 0; i < starts.size() && !settled; ++i) settled = consider(i);
+  // Local restarts (IntegrateOptions::search_restart_offset): the window search keeps one pose per
+  // non-maximum-suppression cell, so a narrow basin of the refinement within that cell of a stronger
+  // pose is never started from; the contenders are started again from a grid around themselves. Only
+  // when the winner holds fewer returns than a sequential refinement must (submap_min_inliers): with
+  // more overlap the basins are wide and the search's poses lie in them.
+  if (!settled && best && options.search_restart_offset > 0 &&
+      static_cast<double>(best->inliers) < options.submap_min_inliers * static_cast<double>(points[k].size())) {
+    restarts_begin = starts.size();
+    for (const Pose2& T : restartStarts(scored, best_score, options)) starts.push_back({T, rotation_gate});
+    for (std::size_t i = restarts_begin; i < starts.size(); ++i) consider(i);
   }
   alternatives.clear();
   if (!best) return best;
@@ -193,6 +211,27 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
 }
 
 }  // namespace
+
+std::vector<Pose2> restartStarts(const std::vector<std::pair<double, Pose2>>& scored, double best_score,
+                                 const IntegrateOptions& options) {
+  const double d = options.search_restart_offset, r = degToRad(options.search_restart_rotation_deg);
+  std::vector<Pose2> contenders;  // distinct: the grid around one covers those within half a step of it
+  for (const auto& [score, T] : scored) {
+    if (score < best_score - options.alternative_margin) continue;
+    const bool seen = std::any_of(contenders.begin(), contenders.end(), [&](const Pose2& c) {
+      return std::hypot(c.x - T.x, c.y - T.y) < d / 2 && std::abs(wrapAngle(c.theta - T.theta)) < r / 2;
+    });
+    if (!seen) contenders.push_back(T);
+  }
+  std::vector<Pose2> starts;
+  if (d <= 0) return starts;
+  for (const Pose2& T : contenders)
+    for (int ix = -1; ix <= 1; ++ix)
+      for (int iy = -1; iy <= 1; ++iy)
+        for (int ia = -1; ia <= 1; ++ia)
+          if (ix || iy || ia) starts.push_back(Pose2(T.x + ix * d, T.y + iy * d, T.theta + ia * r));
+  return starts;
+}
 
 IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptions& options,
                                const std::function<void(std::size_t, std::size_t)>& progress) {

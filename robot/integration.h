@@ -14,6 +14,7 @@
 //  - Loop closure and a pose graph with the refinements' covariances (robot/loop_closure.h).
 #include <cstddef>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "engine/matcher.h"
@@ -99,6 +100,18 @@ struct IntegrateOptions {
   double search_motion_weight_translation = 0.03;  // per metre
   double search_guess_margin = 0.05;
   double search_trigger_inliers = 0.9;
+  // When the winner holds fewer than submap_min_inliers of the returns, the hypotheses that score
+  // within alternative_margin of it (the contenders) are refined again from a grid around each: moved
+  // by -1, 0, 1 times search_restart_offset metres along each axis and search_restart_rotation_deg in
+  // heading, scored the same way; such a restart must beat the best by search_guess_margin (0: no
+  // restarts). With more overlap the basins are wide and the search's poses lie in them. The window search keeps the best pose of each
+  // suppression cell (search.nms_translation 0.4 m, nms_rotation 0.1 rad), and where the new scan
+  // overlaps the submap little the refinement's basins are narrower than a cell: orebro's step 213
+  // (2 m ahead, a third of its returns on the submap) refined from the search's poses ends 0.36 m or
+  // 7 degrees off, and from the truth in a better-scoring optimum the search had suppressed. Half the
+  // suppression radius in each dimension covers a cell.
+  double search_restart_offset = 0.2;
+  double search_restart_rotation_deg = 2.8647889757;  // 0.05 rad
   // The other placements of such a step that score within `alternative_margin` of the winner and lie
   // at least `alternative_min_distance` metres from it (and from each other) are kept as
   // alternatives: in a periodic corridor the right one is often second by a few returns (orebro's
@@ -132,6 +145,13 @@ struct IntegrationResult {
   std::vector<CovarianceEdge> loop_edges;  // those edges
   double seconds = 0.0;            // integration only (parsing excluded)
 };
+
+// The starts of the local restarts of a step placed by hypotheses (IntegrateOptions::
+// search_restart_offset): of the refined placements `scored` (score, scan k in scan k-1's frame), those
+// within alternative_margin of `best_score`, each but the ones within half a grid step of an earlier
+// one, with the 26 poses around it at -1, 0, 1 steps in x, y and heading. Empty when the offset is 0.
+std::vector<Pose2> restartStarts(const std::vector<std::pair<double, Pose2>>& scored, double best_score,
+                                 const IntegrateOptions& options);
 
 IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptions& options,
                                const std::function<void(std::size_t, std::size_t)>& progress = {});

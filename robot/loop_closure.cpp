@@ -16,7 +16,9 @@ void LoopClosureOptions::validate() const {
   if (!(radius >= 0 && gate_translation > 0 && gate_rotation_deg > 0))
     throw InvalidArgument("loop radius and gates must be > 0");
   if (relocalize_rebuild < 1) throw InvalidArgument("loop relocalize_rebuild must be >= 1");
-  if (!(min_point_inliers >= 0 && min_point_inliers <= 1 && max_free_conflict >= 0 && max_free_conflict <= 1))
+  if (!(min_point_inliers >= 0 && min_point_inliers <= 1 && max_free_conflict >= 0 && max_free_conflict <= 1 &&
+        marginal_min_point_inliers >= 0 && marginal_min_point_inliers <= 1 && marginal_max_free_conflict >= 0 &&
+        marginal_max_free_conflict <= 1))
     throw InvalidArgument("loop verification fractions must be in [0, 1]");
   if (!(point_sigma > 0 && min_sigma_translation > 0 && min_sigma_rotation > 0 &&
         max_sigma_translation >= min_sigma_translation && max_sigma_rotation >= min_sigma_rotation))
@@ -40,9 +42,10 @@ Eigen::Matrix3d diagonal(double sigma_translation, double sigma_rotation) {
 class LoopFinder {
  public:
   LoopFinder(const LoopClosureInput& in, const std::vector<Pose2>& poses, const Matcher& matcher,
-             const LoopClosureOptions& o, const PointMapOptions& pmo, const PointMatchOptions& pmatch, int threads)
+             const LoopClosureOptions& o, const PointMapOptions& pmo, const PointMatchOptions& pmatch, int threads,
+             bool estimate_closed)
       : in_(in), poses_(poses), matcher_(matcher), o_(o), pmo_(pmo), pmatch_(pmatch), threads_(threads),
-        n_(poses.size()), path_(n_, 0.0) {
+        estimate_closed_(estimate_closed), n_(poses.size()), path_(n_, 0.0) {
     for (std::size_t k = 1; k < n_; ++k)
       path_[k] = path_[k - 1] + (poses_[k].translation() - poses_[k - 1].translation()).norm();
   }
@@ -75,15 +78,16 @@ class LoopFinder {
     Pose2 T;
     std::size_t inliers = 0;
     Eigen::Matrix3d hessian;
+    bool marginal = false;  // passed only the marginal bounds (LoopClosureOptions::marginal_*)
   };
   // Refines T_jk (scan k in scan j's frame) on the returns around j; the refined pose when it passes
-  // the checks.
+  // the checks, or the marginal ones.
   std::optional<Verified> verify(std::size_t j, std::size_t k, const Pose2& T0) const {
     const std::size_t first = j >= o_.submap_half ? j - o_.submap_half : 0;
     const std::size_t last = std::min(n_ - 1, j + o_.submap_half);
     const Pose2 to_j = poses_[j].inverse();
     const PointMatchResult pm = matchScanToMap(pointsAround(j, first, last), in_.points[k], T0, pmatch_);
-    if (!pm.ok || pm.inlier_fraction < o_.min_point_inliers) return std::nullopt;
+    if (!pm.ok || pm.inlier_fraction < std::min(o_.min_point_inliers, o_.marginal_min_point_inliers)) return std::nullopt;
     const PoseError shift = poseError(T0, pm.T_map_scan);
     if (shift.trans > o_.max_refine_shift || shift.rot > o_.max_refine_shift / 10) return std::nullopt;
     // Returns in space the older scans saw empty: an aliased corridor matches its walls, but the new
@@ -97,9 +101,16 @@ class LoopFinder {
         inside = in_.maps[i].free_space.contains(to_scan[i - first].apply(p), o_.free_margin);
       conflict += inside;
     }
-    if (static_cast<double>(conflict) > o_.max_free_conflict * static_cast<double>(in_.points[k].size()))
-      return std::nullopt;
-    return Verified{pm.T_map_scan, pm.inliers, pm.hessian};
+    const double conflict_fraction =
+        static_cast<double>(conflict) / static_cast<double>(std::max<std::size_t>(1, in_.points[k].size()));
+    const LoopEvidence evidence = judgeLoopEvidence(pm.inlier_fraction, conflict_fraction, o_);
+    if (evidence == LoopEvidence::rejected) return std::nullopt;
+    return Verified{pm.T_map_scan, pm.inliers, pm.hessian, evidence == LoopEvidence::marginal};
+  }
+
+  bool admissible(std::size_t j, std::size_t k, const Verified& v) const {
+    return admitLoop(v.marginal ? LoopEvidence::marginal : LoopEvidence::confident, estimate_closed_,
+                     poseError(poses_[j].inverse() * poses_[k], v.T), o_);
   }
 
   // The returns of scans first..last in the frame of scan j, built once for the loop ends that look
@@ -158,9 +169,11 @@ class LoopFinder {
       if (m.found) best = verify(j, k, m.T_1_2);
       const PoseError apart = poseError(m.T_1_2, p.T_1_2);
       if (!m.found || apart.trans > 0.01 || apart.rot > 0.002)
-        if (const auto from_estimate = verify(j, k, p.T_1_2); from_estimate && (!best || from_estimate->inliers > best->inliers))
+        if (const auto from_estimate = verify(j, k, p.T_1_2);
+            from_estimate && (!best || (best->marginal && !from_estimate->marginal) ||
+                              (best->marginal == from_estimate->marginal && from_estimate->inliers > best->inliers)))
           best = from_estimate;
-      if (best && plausible(j, k, best->T)) loops.push_back(edge(j, k, *best));
+      if (best && admissible(j, k, *best) && plausible(j, k, best->T)) loops.push_back(edge(j, k, *best));
     }
   }
 
@@ -200,7 +213,7 @@ class LoopFinder {
     ++tried;
     ++relocalized;
     const auto v = verify(best_j, k, poses_[best_j].inverse() * r.pose);
-    if (v && plausible(best_j, k, v->T)) loops.push_back(edge(best_j, k, *v));
+    if (v && admissible(best_j, k, *v) && plausible(best_j, k, v->T)) loops.push_back(edge(best_j, k, *v));
   }
 
   const LoopClosureInput& in_;
@@ -210,6 +223,7 @@ class LoopFinder {
   const PointMapOptions& pmo_;
   const PointMatchOptions& pmatch_;
   int threads_;
+  bool estimate_closed_;  // by an earlier round's loops
   std::size_t n_;
   std::vector<double> path_;  // distance travelled up to each scan, on the estimate
   std::unique_ptr<VotingLocalizer> localizer_;
@@ -231,6 +245,28 @@ std::vector<Pose2> optimize(const std::vector<CovarianceEdge>& sequential, const
 }
 
 }  // namespace
+
+LoopEvidence judgeLoopEvidence(double inlier_fraction, double conflict_fraction, const LoopClosureOptions& o) {
+  if (inlier_fraction >= o.min_point_inliers && conflict_fraction <= o.max_free_conflict) return LoopEvidence::confident;
+  if (inlier_fraction >= o.marginal_min_point_inliers && conflict_fraction <= o.marginal_max_free_conflict)
+    return LoopEvidence::marginal;
+  return LoopEvidence::rejected;
+}
+
+bool admitLoop(LoopEvidence evidence, bool estimate_closed, const PoseError& disagreement, const LoopClosureOptions& o) {
+  switch (evidence) {
+    case LoopEvidence::confident:
+      return true;
+    case LoopEvidence::marginal:
+      // The estimate, closed by the confident loops of an earlier round, predicts the loop: it can
+      // refine the graph there but not pull it into another basin.
+      return estimate_closed && disagreement.trans < o.consistency_translation &&
+             disagreement.rot < degToRad(o.consistency_rotation_deg);
+    case LoopEvidence::rejected:
+      break;
+  }
+  return false;
+}
 
 std::size_t takeAlternatives(const std::vector<std::vector<StepAlternative>>& alternatives, const LoopClosureOptions& o,
                              std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
@@ -313,7 +349,7 @@ LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> pose
     sequential.push_back(e);
   }
   for (int round = 0; round < o.rounds; ++round) {
-    LoopFinder finder(in, poses, matcher, o, pmo, pmatch, threads);
+    LoopFinder finder(in, poses, matcher, o, pmo, pmatch, threads, round > 0 && !out.loop_edges.empty());
     // Relocalization finds the loops the drift hid; once they have pulled the estimate together, the
     // later rounds find the rest near it.
     std::vector<CovarianceEdge> loops = finder.find(round == 0, out.tried, out.relocalized);

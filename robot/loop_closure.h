@@ -9,8 +9,10 @@
 //    candidate. This finds the loops the drift has carried out of any radius.
 // Every candidate is refined point-to-line on the returns of the older scans around it
 // (engine/point_map.h) and kept only if most returns agree, few fall into space those scans saw empty,
-// and the correction is plausible for the distance travelled since. Loops the optimized graph still
-// disagrees with are dropped and the graph is optimized again without them.
+// and the correction is plausible for the distance travelled since; one whose returns are only
+// marginally convincing (a place that changed) is kept in a later round where the estimate the
+// confident loops closed already predicts it. Loops the optimized graph still disagrees with are
+// dropped and the graph is optimized again without them.
 #include <cstddef>
 #include <vector>
 
@@ -52,6 +54,18 @@ struct LoopClosureOptions {
   double max_free_conflict = 0.08;
   double free_margin = 0.2;
   double max_refine_shift = 0.3;
+  // Marginal loops: a candidate that fails those bounds but has at least marginal_min_point_inliers
+  // agreeing and at most marginal_max_free_conflict contradicting returns is kept only in a later
+  // round (once the confident loops have closed the estimate) and only where the estimate already
+  // predicts it within consistency_translation and consistency_rotation_deg, the bounds within
+  // which the graph keeps a loop. A right loop can look marginal when the place changed (orebro's
+  // closing loop: 48% agree, 16% land where a door or people were); a wrong one must then both look
+  // nearly right and agree with the graph. Such a loop corrects the graph locally but cannot pull it
+  // into another basin. On the six P3 logs the bounds (0.47, 0.17), (0.45, 0.17), (0.40, 0.20) and
+  // (0.35, 0.25) all made no ATE worse by more than 1 mm; these sit in the middle, well clear of
+  // orebro's loop (at 0.15 conflict it is lost). Equal to the bounds above: no marginal loops.
+  double marginal_min_point_inliers = 0.40;
+  double marginal_max_free_conflict = 0.20;
   // The correction a loop applies to the estimate must be below max_correction + drift_per_metre *
   // (path length between the two scans), metres.
   double max_correction = 0.3;
@@ -114,6 +128,18 @@ struct LoopClosureResult {
 LoopClosureResult closeLoops(const LoopClosureInput& input, std::vector<Pose2> poses, const Matcher& matcher,
                              const LoopClosureOptions& options, const PointMapOptions& point_map,
                              const PointMatchOptions& point_match, int threads);
+
+// How a verified loop candidate's returns judge it: at least min_point_inliers agree and at most
+// max_free_conflict contradict (confident), or within the marginal bounds (marginal), or neither.
+enum class LoopEvidence { rejected, marginal, confident };
+LoopEvidence judgeLoopEvidence(double inlier_fraction, double conflict_fraction, const LoopClosureOptions& options);
+
+// Whether a loop with that evidence joins the graph: a confident one always; a marginal one only when
+// the estimate was closed by an earlier round's loops (`estimate_closed`) and `disagreement` (the
+// loop's pose against the estimate's) lies within consistency_translation and
+// consistency_rotation_deg (LoopClosureOptions::marginal_min_point_inliers).
+bool admitLoop(LoopEvidence evidence, bool estimate_closed, const PoseError& disagreement,
+               const LoopClosureOptions& options);
 
 // Moves sequential steps to their alternative placements (`alternatives[k]`: scan k in scan k-1's
 // frame; edge k-1 of `sequential` is step k) where that lets the graph agree with `loops` much better

@@ -84,6 +84,66 @@ TEST(IntegrateSimulated, SameResultAtEveryThreadCount) {
   EXPECT_EQ(one.fallbacks, two.fallbacks);
 }
 
+// The local restarts of a step placed by hypotheses (IntegrateOptions::search_restart_offset): a grid
+// of 26 starts around each contender, none around a placement that scored too little or one that
+// repeats an earlier contender.
+TEST(IntegrateRestarts, GridAroundEachDistinctContender) {
+  IntegrateOptions o;
+  const double d = o.search_restart_offset, r = degToRad(o.search_restart_rotation_deg);
+  const Pose2 a(1, 0, 0.1), b(1.05, 0.02, 0.11), c(3, 1, -0.5), low(-2, 0, 0);
+  const std::vector<std::pair<double, Pose2>> scored = {
+      {0.50, a}, {0.46, b}, {0.50 - o.alternative_margin + 0.01, c}, {0.50 - o.alternative_margin - 0.01, low}};
+  const std::vector<Pose2> starts = restartStarts(scored, 0.50, o);
+  ASSERT_EQ(starts.size(), 2u * 26u);  // b lies within half a step of a
+  const auto has = [&](const Pose2& p) {
+    return std::any_of(starts.begin(), starts.end(), [&](const Pose2& s) {
+      return std::abs(s.x - p.x) < 1e-12 && std::abs(s.y - p.y) < 1e-12 && std::abs(s.theta - p.theta) < 1e-12;
+    });
+  };
+  EXPECT_TRUE(has(Pose2(a.x + d, a.y, a.theta)));
+  EXPECT_TRUE(has(Pose2(a.x - d, a.y + d, a.theta - r)));
+  EXPECT_TRUE(has(Pose2(c.x + d, c.y + d, c.theta + r)));
+  EXPECT_FALSE(has(a));  // the contender itself was refined already
+  EXPECT_FALSE(has(Pose2(low.x + d, low.y, low.theta)));
+  o.search_restart_offset = 0;
+  EXPECT_TRUE(restartStarts(scored, 0.50, o).empty());
+}
+
+// Orebro's step 213 (no odometry; 2 m ahead and 9 degrees turned, a third of its returns on the
+// submap): the window search's poses refine to optima 0.36 m or 7 degrees off, and a restart
+// around them finds the one at the truth, which scores better. Without loop closure, so the
+// sequential step itself is checked.
+TEST(IntegrateRestarts, OrebroLowOverlapStepLandsAtTheTruth) {
+  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/orebro-corrected.log.gz";
+  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
+  const laser::CarmenLog log = laser::readCarmenLog(path);
+  IntegrateOptions o;
+  o.loop_closure = false;
+  const IntegrationResult r = integrateLog(log, o);
+  const std::size_t k = 213;
+  ASSERT_GT(r.poses.size(), k);
+  const PoseError d = poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose), r.poses[k - 1].inverse() * r.poses[k]);
+  EXPECT_LT(d.trans, 0.1);  // measured 0.04 m (0.30 m without the restarts)
+  EXPECT_LT(d.rot, degToRad(2.0));  // measured 0.5 degrees (7.0 without)
+}
+
+// Orebro's closing loop (scans 228-236 back at scans 0-3): a door or people changed the place, so
+// only 48% of the returns agree and 16% land in space the first scans saw empty. It is a marginal
+// loop (LoopClosureOptions::marginal_min_point_inliers) the closed estimate predicts, and it joins
+// the graph in the second round.
+TEST(IntegrateMarginalLoops, OrebroClosingLoopJoinsTheGraph) {
+  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/orebro-corrected.log.gz";
+  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
+  const laser::CarmenLog log = laser::readCarmenLog(path);
+  const IntegrationResult r = integrateLog(log, IntegrateOptions{});
+  const auto closing = std::find_if(r.loop_edges.begin(), r.loop_edges.end(),
+                                    [](const CovarianceEdge& e) { return e.from <= 3 && e.to >= 228; });
+  ASSERT_NE(closing, r.loop_edges.end());
+  const PoseError d = poseError(relativePose(log.scans[closing->from].pose, log.scans[closing->to].pose), closing->T_from_to);
+  EXPECT_LT(d.trans, 0.15);  // measured 0.08 m
+  EXPECT_LT(d.rot, degToRad(3.0));  // measured 1.8 degrees
+}
+
 struct RealFloor {
   const char* dataset;
   double max_ate_m, max_rpe_trans_m, max_rpe_rot_deg, min_free_iou;
@@ -109,13 +169,13 @@ TEST_P(IntegrateReal, ErrorsAndMapWithinFloors) {
 // Issue 3's targets are ATE 0.10 m on intel and aces; csail, freiburg-101, fhw and orebro guard the rest.
 INSTANTIATE_TEST_SUITE_P(
     Radish, IntegrateReal,
-    ::testing::Values(RealFloor{"intel", 0.08, 0.040, 0.62, 0.90},         // measured 0.064 m, 0.036 m, 0.55 deg, 0.934
-                      RealFloor{"aces", 0.10, 0.053, 0.40, 0.89},          // measured 0.090 m, 0.048 m, 0.33 deg, 0.925
-                      RealFloor{"csail", 0.15, 0.047, 1.25, 0.82},         // measured 0.102 m, 0.041 m, 1.08 deg, 0.869
-                      RealFloor{"freiburg_101", 0.075, 0.047, 0.31, 0.87},  // measured 0.061 m, 0.043 m, 0.27 deg, 0.900
-                      RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88},           // measured 0.140 m, 0.052 m, 0.43 deg, 0.916
+    ::testing::Values(RealFloor{"intel", 0.08, 0.040, 0.62, 0.90},         // measured 0.062 m, 0.036 m, 0.54 deg, 0.935
+                      RealFloor{"aces", 0.10, 0.053, 0.40, 0.89},          // measured 0.089 m, 0.048 m, 0.33 deg, 0.925
+                      RealFloor{"csail", 0.15, 0.047, 1.25, 0.82},         // measured 0.100 m, 0.041 m, 1.08 deg, 0.870
+                      RealFloor{"freiburg_101", 0.075, 0.047, 0.31, 0.87},  // measured 0.062 m, 0.043 m, 0.27 deg, 0.901
+                      RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88},           // measured 0.128 m, 0.052 m, 0.44 deg, 0.922
                       // ODOM on 17 of 236 steps: the rest placed by window-search hypotheses.
-                      RealFloor{"orebro", 0.40, 0.045, 0.47, 0.78}),       // measured 0.360 m, 0.037 m, 0.39 deg, 0.821
+                      RealFloor{"orebro", 0.13, 0.045, 0.45, 0.84}),       // measured 0.108 m, 0.036 m, 0.36 deg, 0.871
     [](const auto& info) { return std::string(info.param.dataset); });
 
 // Killing a run at any moment leaves no partial output: every file under its final name is the

@@ -90,5 +90,33 @@ TEST(TakeAlternatives, SameAnswerAtEveryThreadCount) {
   }
 }
 
+// Marginal loops (LoopClosureOptions::marginal_min_point_inliers): between the confident bounds and
+// the marginal ones, a loop joins the graph only once an earlier round closed the estimate and only
+// where that estimate predicts it.
+TEST(LoopClosureEvidence, MarginalLoopsNeedTheClosedEstimatesAgreement) {
+  const LoopClosureOptions o;
+  EXPECT_EQ(judgeLoopEvidence(0.6, 0.02, o), LoopEvidence::confident);
+  EXPECT_EQ(judgeLoopEvidence(0.48, 0.16, o), LoopEvidence::marginal);  // orebro's closing loop
+  EXPECT_EQ(judgeLoopEvidence(0.6, 0.12, o), LoopEvidence::marginal);
+  EXPECT_EQ(judgeLoopEvidence(0.35, 0.02, o), LoopEvidence::rejected);
+  EXPECT_EQ(judgeLoopEvidence(0.9, 0.25, o), LoopEvidence::rejected);
+  PoseError near, far, turned;
+  near.trans = 0.1, near.rot = degToRad(1.0);
+  far.trans = 0.5, far.rot = 0.0;
+  turned.trans = 0.0, turned.rot = degToRad(5.0);
+  EXPECT_TRUE(admitLoop(LoopEvidence::confident, false, far, o));
+  EXPECT_TRUE(admitLoop(LoopEvidence::marginal, true, near, o));
+  EXPECT_FALSE(admitLoop(LoopEvidence::marginal, false, near, o));  // first round: nothing closed yet
+  EXPECT_FALSE(admitLoop(LoopEvidence::marginal, true, far, o));
+  EXPECT_FALSE(admitLoop(LoopEvidence::marginal, true, turned, o));
+  EXPECT_FALSE(admitLoop(LoopEvidence::rejected, true, near, o));
+  // Marginal bounds equal to the confident ones: no marginal loops.
+  LoopClosureOptions strict;
+  strict.marginal_min_point_inliers = strict.min_point_inliers;
+  strict.marginal_max_free_conflict = strict.max_free_conflict;
+  EXPECT_EQ(judgeLoopEvidence(0.48, 0.16, strict), LoopEvidence::rejected);
+  EXPECT_EQ(judgeLoopEvidence(0.6, 0.02, strict), LoopEvidence::confident);
+}
+
 }  // namespace
 }  // namespace selfloc
