@@ -40,6 +40,10 @@ TEST(IntegrateSimulated, OfficeWithoutOdometryBelowFiveCentimetres) {
   EXPECT_EQ(r.odometry_intervals, 0u);
   EXPECT_EQ(r.searched, r.poses.size() - 1);  // every step placed by the window-search hypotheses
   EXPECT_LT(e.ate_rmse_m, 0.05);  // measured 0.008 m
+  // Issue #3's RPE(1 m) target, 0.03 m and 1 degree, where the reference poses are exact (on the real
+  // logs their own noise is about 3.5 cm: README, P3).
+  EXPECT_LT(e.rpe_trans_m, 0.03);  // measured 0.0035 m
+  EXPECT_LT(e.rpe_rot_deg, 1.0);   // measured 0.037 deg
   EXPECT_GT(r.loops, 0u);
 }
 
