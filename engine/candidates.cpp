@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <numbers>
 #include <numeric>
 #include <set>
 
@@ -151,6 +153,192 @@ void pairSegmentEnds(const std::vector<Segment>& segments1, const std::vector<Se
         out.push_back({Pose2(t.x(), t.y(), R.theta), kSegmentEndCandidate, kSegmentEndCandidate});
       }
     }
+}
+
+}  // namespace selfloc
+
+namespace selfloc {
+
+std::vector<double> rotationHypotheses(const std::vector<Segment>& segments1,
+                                       const std::vector<Segment>& segments2, double min_length,
+                                       std::size_t max_segments, double bin, std::size_t count) {
+  if (!(bin > 0)) throw InvalidArgument("rotation hypothesis bin must be > 0");
+  const int nb = std::max(3, static_cast<int>(std::lround(2 * std::numbers::pi / bin)));
+  const double width = 2 * std::numbers::pi / nb;
+  std::vector<double> weight(nb, 0.0), moment(nb, 0.0);  // per bin: length, length * offset from centre
+  const std::vector<int> i1 = longSegments(segments1, min_length, max_segments);
+  const std::vector<int> i2 = longSegments(segments2, min_length, max_segments);
+  for (int i : i1)
+    for (int j : i2) {
+      const double theta = wrapAngle(segments1[i].direction() - segments2[j].direction());
+      const int b =
+          std::clamp(static_cast<int>(std::floor((theta + std::numbers::pi) / width)), 0, nb - 1);
+      const double w = std::min(segments1[i].length(), segments2[j].length());
+      weight[b] += w;
+      moment[b] += w * (theta - (-std::numbers::pi + (b + 0.5) * width));
+    }
+  auto at = [&](int b) { return (b % nb + nb) % nb; };
+  std::vector<double> sum(nb);
+  for (int b = 0; b < nb; ++b) sum[b] = weight[at(b - 1)] + weight[b] + weight[at(b + 1)];
+  std::vector<double> out;
+  std::vector<int> picked;
+  while (out.size() < count) {
+    int best = -1;
+    for (int b = 0; b < nb; ++b) {
+      if (!(sum[b] > 0)) continue;
+      bool apart = true;
+      for (int p : picked) {
+        const int d = std::abs(b - p);
+        apart = apart && std::min(d, nb - d) >= 3;
+      }
+      if (apart && (best < 0 || sum[b] > sum[best])) best = b;
+    }
+    if (best < 0) break;
+    picked.push_back(best);
+    // The length-weighted mean rotation of the three bins, each contribution measured from the
+    // centre bin's centre (no wrap-around trouble).
+    double m = 0;
+    for (int d = -1; d <= 1; ++d) m += moment[at(best + d)] + d * width * weight[at(best + d)];
+    out.push_back(wrapAngle(-std::numbers::pi + (best + 0.5) * width + m / sum[best]));
+  }
+  return out;
+}
+
+void PointVoteOptions::validate() const {
+  if (!(window > 0)) throw InvalidArgument("point vote window must be > 0");
+  if (!(cell > 0) || window / cell > 1000)
+    throw InvalidArgument("point vote cell must be > 0 and >= window / 1000");
+  if (!(nms_translation >= 0)) throw InvalidArgument("point vote nms_translation must be >= 0");
+}
+
+namespace {
+
+// The first point of `points` in each square cell of side `cell`, cells in key order.
+std::vector<Vec2> thinned(const std::vector<Vec2>& points, double cell) {
+  std::vector<std::pair<std::pair<long, long>, std::size_t>> keyed;
+  keyed.reserve(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k)
+    keyed.push_back({{static_cast<long>(std::floor(points[k].x() / cell)),
+                      static_cast<long>(std::floor(points[k].y() / cell))}, k});
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<Vec2> out;
+  for (std::size_t k = 0; k < keyed.size(); ++k)
+    if (k == 0 || keyed[k].first != keyed[k - 1].first) out.push_back(points[keyed[k].second]);
+  return out;
+}
+
+// A square grid of translations, n x n cells of side `cell`, the middle one centred on zero.
+struct TranslationGrid {
+  double cell;
+  long n;
+  double origin;
+  TranslationGrid(double window, double c)
+      : cell(c), n(2 * static_cast<long>(std::ceil(window / c)) + 1),
+        origin(-(static_cast<double>(n / 2) + 0.5) * c) {}
+  std::size_t size() const { return static_cast<std::size_t>(n * n); }
+  Vec2 centre(long x, long y) const {
+    return {origin + (static_cast<double>(x) + 0.5) * cell,
+            origin + (static_cast<double>(y) + 0.5) * cell};
+  }
+};
+
+// Every pair of a point of `thin` and a point of `points2` turned by `theta` votes for the
+// translation that puts the one on the other.
+void vote(const TranslationGrid& g, const std::vector<Vec2>& thin, const std::vector<Vec2>& points2,
+          double theta, std::vector<std::uint32_t>& votes) {
+  std::fill(votes.begin(), votes.end(), 0u);
+  const Pose2 R(0, 0, theta);
+  const double inv = 1.0 / g.cell;
+  for (const Vec2& p2 : points2) {
+    const Vec2 q = R.rotate(p2);
+    for (const Vec2& p1 : thin) {
+      const double fx = (p1.x() - q.x() - g.origin) * inv, fy = (p1.y() - q.y() - g.origin) * inv;
+      if (fx < 0 || fy < 0 || fx >= g.n || fy >= g.n) continue;
+      ++votes[static_cast<std::size_t>(static_cast<long>(fy) * g.n + static_cast<long>(fx))];
+    }
+  }
+}
+
+// The 3x3 sums of `votes`, separably (along rows, then along columns).
+void boxSums(long n, const std::vector<std::uint32_t>& votes, std::vector<std::uint32_t>& rows,
+             std::vector<std::uint32_t>& box) {
+  for (long y = 0; y < n; ++y)
+    for (long x = 0; x < n; ++x) {
+      const std::uint32_t* row = &votes[y * n];
+      rows[y * n + x] = row[x] + (x > 0 ? row[x - 1] : 0u) + (x + 1 < n ? row[x + 1] : 0u);
+    }
+  for (long y = 0; y < n; ++y)
+    for (long x = 0; x < n; ++x)
+      box[y * n + x] = rows[y * n + x] + (y > 0 ? rows[(y - 1) * n + x] : 0u) +
+                       (y + 1 < n ? rows[(y + 1) * n + x] : 0u);
+}
+
+// The local maxima of `box` (no neighbour greater) as (value, cell), the strongest `limit` of them,
+// strongest first (ties: lower cell; a total order, so the same ones every time).
+std::vector<std::pair<std::uint32_t, long>> strongestMaxima(long n,
+                                                            const std::vector<std::uint32_t>& box,
+                                                            std::size_t limit) {
+  std::vector<std::pair<std::uint32_t, long>> maxima;
+  for (long y = 0; y < n; ++y)
+    for (long x = 0; x < n; ++x) {
+      const std::uint32_t b = box[y * n + x];
+      if (b == 0) continue;
+      bool peak = true;
+      for (long v = std::max(0L, y - 1); v <= std::min(n - 1, y + 1) && peak; ++v)
+        for (long u = std::max(0L, x - 1); u <= std::min(n - 1, x + 1); ++u)
+          if (box[v * n + u] > b) { peak = false; break; }
+      if (peak) maxima.push_back({b, y * n + x});
+    }
+  const std::size_t head = std::min(maxima.size(), limit);
+  std::partial_sort(maxima.begin(), maxima.begin() + static_cast<long>(head), maxima.end(),
+                    [](const auto& a, const auto& b) {
+                      return a.first > b.first || (a.first == b.first && a.second < b.second);
+                    });
+  maxima.resize(head);
+  return maxima;
+}
+
+// The vote-weighted centroid of the 3x3 cells around (x, y): finer than a cell.
+Vec2 centroid(const TranslationGrid& g, const std::vector<std::uint32_t>& votes, long x, long y) {
+  Vec2 sum(0, 0);
+  double w = 0;
+  for (long v = std::max(0L, y - 1); v <= std::min(g.n - 1, y + 1); ++v)
+    for (long u = std::max(0L, x - 1); u <= std::min(g.n - 1, x + 1); ++u) {
+      const double c = votes[v * g.n + u];
+      sum += c * g.centre(u, v);
+      w += c;
+    }
+  return sum / w;
+}
+
+}  // namespace
+
+void pointVoteCandidates(const std::vector<Vec2>& points1, const std::vector<Vec2>& points2,
+                         const std::vector<double>& rotations, const PointVoteOptions& options,
+                         std::vector<Candidate>& out, std::vector<double>& votes) {
+  options.validate();
+  if (points1.empty() || points2.empty()) return;
+  const std::vector<Vec2> thin = thinned(points1, options.cell);
+  const TranslationGrid g(options.window, options.cell);
+  std::vector<std::uint32_t> grid(g.size()), rows(g.size()), box(g.size());
+  for (double theta : rotations) {
+    vote(g, thin, points2, theta, grid);
+    boxSums(g.n, grid, rows, box);
+    // The strongest maxima, each kept when `nms_translation` from every kept one (a few times as
+    // many maxima as peaks wanted are enough: neighbours of a kept one are the ones skipped).
+    std::vector<Vec2> kept;
+    for (const auto& [b, k] : strongestMaxima(g.n, box, 8 * options.per_rotation)) {
+      if (kept.size() >= options.per_rotation) break;
+      const Vec2 centre = g.centre(k % g.n, k / g.n);
+      bool apart = true;
+      for (const Vec2& p : kept) apart = apart && (p - centre).norm() >= options.nms_translation;
+      if (!apart) continue;
+      kept.push_back(centre);
+      const Vec2 t = centroid(g, grid, k % g.n, k / g.n);
+      out.push_back({Pose2(t.x(), t.y(), theta), kPointVoteCandidate, kPointVoteCandidate});
+      votes.push_back(static_cast<double>(b));
+    }
+  }
 }
 
 }  // namespace selfloc

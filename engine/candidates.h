@@ -40,6 +40,7 @@ struct GeneratorOptions {
 // Candidates that come from no corner pair carry one of these in place of the corner indices.
 inline constexpr int kPriorCandidate = -1;     // the prior and its pose grid
 inline constexpr int kSegmentEndCandidate = -2;  // a segment-end pair (pairSegmentEnds)
+inline constexpr int kPointVoteCandidate = -3;   // a peak of the point-pair vote (pointVoteCandidates)
 
 struct Candidate {
   Pose2 T_1_2;                    // maps M2 coordinates into M1's frame
@@ -86,5 +87,40 @@ void pairCorners(const std::vector<Corner>& corners1, const std::vector<Corner>&
 // in (i, j, start then end) order, corner1 = corner2 = kSegmentEndCandidate, appended to `out`.
 void pairSegmentEnds(const std::vector<Segment>& segments1, const std::vector<Segment>& segments2,
                      double min_length, std::size_t max_segments, std::vector<Candidate>& out);
+
+// Rotations that bring a long segment of M2 onto the direction of a long segment of M1 (directed
+// segments: one rotation per pair), clustered: each pair of segments at least `min_length` long,
+// among the `max_segments` longest of each map (0: all), votes its shorter length into a histogram of
+// `bin` radians; the `count` strongest local maxima (summed with their two neighbouring bins, at least
+// three bins apart) come out as the length-weighted mean rotation of their three bins, strongest
+// first (ties: lower bin). Two views of one room share walls, so the true rotation is among the few
+// directions most wall length agrees on, even where no two walls cross (no corner) or the shared
+// walls' ends differ (no segment-end match).
+std::vector<double> rotationHypotheses(const std::vector<Segment>& segments1,
+                                       const std::vector<Segment>& segments2, double min_length,
+                                       std::size_t max_segments, double bin, std::size_t count);
+
+struct PointVoteOptions {
+  // Metres: translations within +-window on x and y are voted on (the integration's window search
+  // spans 3.5 m too: a step without odometry moves up to 3 m).
+  double window = 3.5;
+  double cell = 0.1;         // metres: vote cell, and the cell M1's points are thinned to
+  std::size_t per_rotation = 10;  // best peaks kept per rotation ...
+  double nms_translation = 0.3;   // ... at least this far apart (metres)
+  void validate() const;     // throws InvalidArgument
+};
+
+// A correlative search by voting (Hough transform of point pairs): for each rotation, every pair of a
+// point of M1 (thinned to one per `cell` square, so a dense patch near the sensor does not outvote
+// the rest) and a point of M2 votes for the translation that puts the one on the other; a cell's
+// 3x3 sum counts the pairs that agree within about a cell, i.e. the correlation of the two point
+// sets at that translation. Costs O(n1 n2) per rotation instead of O(cells n2) for a scan over the
+// window. The `per_rotation` best local maxima of the sums of each rotation, each at least
+// `nms_translation` from a better one, are appended to `out` (marker kPointVoteCandidate) at the
+// vote-weighted centroid of their 3x3 cells, with their sum in `votes`, in rotation order then sum
+// descending (ties: lower row, then column). Deterministic; throws InvalidArgument for bad options.
+void pointVoteCandidates(const std::vector<Vec2>& points1, const std::vector<Vec2>& points2,
+                         const std::vector<double>& rotations, const PointVoteOptions& options,
+                         std::vector<Candidate>& out, std::vector<double>& votes);
 
 }  // namespace selfloc

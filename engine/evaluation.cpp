@@ -16,14 +16,16 @@ void MatchTestOptions::validate() const {
 
 bool SegmentTest::operator()(const Segment& s1, const Segment& s2, SegmentMatch& out) const {
   const Vec2 u1 = s1.b - s1.a;
-  const double len1 = u1.norm();
   const Vec2 v2 = s2.b - s2.a;
+  // Directed: a wall seen from its other side is another surface (see Segment). Tested first, as
+  // it needs no square root and rejects about half of the pairs.
+  if (u1.dot(v2) <= 0) return false;
+  const double len1 = u1.norm();
   const double len2 = v2.norm();
   if (len1 <= 0 || len2 <= 0) return false;
   // Angle test on |sin| of the angle between the lines: cheaper than atan2 and monotone on [0, pi/2].
-  // Directed: a wall seen from its other side is another surface (see Segment).
   const double cross = u1.x() * v2.y() - u1.y() * v2.x();
-  if (u1.dot(v2) <= 0 || std::abs(cross) > sin_max_angle * len1 * len2) return false;
+  if (std::abs(cross) > sin_max_angle * len1 * len2) return false;
   const Vec2 u = u1 / len1;
   const Vec2 n(-u.y(), u.x());
   const Vec2 pa = s2.a - s1.a, pb = s2.b - s1.a;
@@ -43,7 +45,7 @@ bool SegmentTest::operator()(const Segment& s1, const Segment& s2, SegmentMatch&
 
 SegmentIndex::SegmentIndex(const std::vector<Segment>& m1, double max_distance, double cell_size,
                            std::size_t grid_above)
-    : m1_(&m1), linear_(m1.size() <= grid_above), cell_(cell_size) {
+    : m1_(&m1), linear_(m1.size() <= grid_above), cell_(cell_size), inv_cell_(1.0 / cell_size) {
   if (!(cell_size > 0)) throw InvalidArgument("SegmentIndex cell_size must be > 0");
   if (linear_) return;
   double xmin = 0, ymin = 0, xmax = 0, ymax = 0;
@@ -92,7 +94,10 @@ SegmentIndex::SegmentIndex(const std::vector<Segment>& m1, double max_distance, 
 }
 
 long SegmentIndex::cellOf(double x, double y) const {
-  const double fx = (x - x0_) / cell_, fy = (y - y0_) / cell_;
+  // A product rather than a quotient (the hot loop of every measure): it can differ from the
+  // quotient in the last bit, which moves a point across a cell border only within a hair of it,
+  // and the cells are dilated by a margin (0.04 cell) wider than that.
+  const double fx = (x - x0_) * inv_cell_, fy = (y - y0_) * inv_cell_;
   if (!(fx >= 0 && fy >= 0 && fx < nx_ && fy < ny_)) return -1;  // also rejects NaN
   return static_cast<long>(fy) * nx_ + static_cast<long>(fx);
 }
@@ -108,8 +113,13 @@ double measureTransform(const SegmentIndex& index, const std::vector<Segment>& m
   scratch.reset(m1.size());
   const SegmentTest test(options);
   SegmentMatch m;
+  // s.transformed(T) with the sine and cosine taken once (the same arithmetic as Pose2::apply).
+  const double c = std::cos(T.theta), sn = std::sin(T.theta);
+  auto apply = [&](const Vec2& p) {
+    return Vec2(c * p.x() - sn * p.y() + T.x, sn * p.x() + c * p.y() + T.y);
+  };
   for (const Segment& s : m2) {
-    const Segment q = s.transformed(T);
+    const Segment q{apply(s.a), apply(s.b)};
     index.forEachNear(q, scratch.stamp, scratch.epoch, [&](std::uint32_t i) {
       if (test(m1[i], q, m)) scratch.matched[i] += m.overlap;
     });

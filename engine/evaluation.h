@@ -63,7 +63,7 @@ class SegmentIndex {
   long cellOf(double x, double y) const;
   const std::vector<Segment>* m1_;
   bool linear_ = false;
-  double cell_, x0_ = 0, y0_ = 0;
+  double cell_, inv_cell_, x0_ = 0, y0_ = 0;  // inv_cell_ = 1 / cell_: cellOf multiplies
   long nx_ = 0, ny_ = 0;
   std::vector<std::uint32_t> start_;   // CSR: cell -> [start_[c], start_[c+1]) in items_
   std::vector<std::uint32_t> items_;

@@ -19,9 +19,14 @@ double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segm
                          double margin, double step) {
   if (free.empty()) return 0.0;
   const Pose2 to_sensor = free.sensor.inverse() * T;
+  // s.transformed(to_sensor) with the sine and cosine taken once (the same arithmetic).
+  const double c = std::cos(to_sensor.theta), sn = std::sin(to_sensor.theta);
+  auto apply = [&](const Vec2& p) {
+    return Vec2(c * p.x() - sn * p.y() + to_sensor.x, sn * p.x() + c * p.y() + to_sensor.y);
+  };
   double conflict = 0.0;
   for (const Segment& s : segments) {
-    const Segment m = s.transformed(to_sensor);
+    const Segment m{apply(s.a), apply(s.b)};
     const double len = m.length();
     const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
     const double piece = len / n;
@@ -33,19 +38,35 @@ double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segm
   return conflict;
 }
 
-std::size_t pointConflict(const FreeSpace& free, const FreeSpace& points, const Pose2& T, double margin,
-                          std::size_t stride) {
-  if (free.empty() || points.empty()) return 0;
-  // Sensor frame of `points` -> sensor frame of `free`, composed once.
-  const Pose2 to = free.sensor.inverse() * T * points.sensor;
+SensorReturns sensorReturns(const FreeSpace& free, std::size_t stride) {
+  SensorReturns out;
+  out.sensor = free.sensor;
+  for (std::size_t k = 0; k < free.range.size(); k += std::max<std::size_t>(1, stride)) {
+    if (!(free.range[k] > 0)) continue;
+    const double a = free.angle_min + static_cast<double>(k) * free.angle_increment;
+    out.points.emplace_back(free.range[k] * std::cos(a), free.range[k] * std::sin(a));
+  }
+  return out;
+}
+
+std::size_t pointConflict(const FreeSpace& free, const SensorReturns& returns, const Pose2& T,
+                          double margin) {
+  if (free.empty() || returns.points.empty()) return 0;
+  // Sensor frame of the returns -> sensor frame of `free`, composed once.
+  const Pose2 to = free.sensor.inverse() * T * returns.sensor;
+  const double c = std::cos(to.theta), s = std::sin(to.theta);  // taken once, not per point
   std::size_t n = 0;
-  for (std::size_t k = 0; k < points.range.size(); k += std::max<std::size_t>(1, stride)) {
-    if (!(points.range[k] > 0)) continue;
-    const double a = points.angle_min + static_cast<double>(k) * points.angle_increment;
-    const Vec2 q = to.apply(Vec2(points.range[k] * std::cos(a), points.range[k] * std::sin(a)));
+  for (const Vec2& p : returns.points) {
+    const Vec2 q(c * p.x() - s * p.y() + to.x, s * p.x() + c * p.y() + to.y);  // to.apply(p)
     n += free.containsInSensorFrame(q, margin);
   }
   return n;
+}
+
+std::size_t pointConflict(const FreeSpace& free, const FreeSpace& points, const Pose2& T, double margin,
+                          std::size_t stride) {
+  if (free.empty() || points.empty()) return 0;
+  return pointConflict(free, sensorReturns(points, stride), T, margin);
 }
 
 }  // namespace selfloc

@@ -37,4 +37,16 @@ double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segm
 std::size_t pointConflict(const FreeSpace& free, const FreeSpace& points, const Pose2& T, double margin,
                           std::size_t stride);
 
+// The returns of every `stride`-th ray of `free` that has one, in its sensor's frame, with that
+// sensor's pose: what pointConflict needs of them, computed once for a map scored many times.
+struct SensorReturns {
+  Pose2 sensor;
+  std::vector<Vec2> points;
+};
+SensorReturns sensorReturns(const FreeSpace& free, std::size_t stride);
+
+// pointConflict on returns taken beforehand (the same count as from their FreeSpace and stride).
+std::size_t pointConflict(const FreeSpace& free, const SensorReturns& returns, const Pose2& T,
+                          double margin);
+
 }  // namespace selfloc

@@ -57,6 +57,11 @@ void MatcherOptions::validate() const {
   if (!(segment_end_point_weight >= 0))
     throw InvalidArgument("segment_end_point_weight must be >= 0");
   if (segment_end_point_stride < 1) throw InvalidArgument("segment_end_point_stride must be >= 1");
+  point_vote_search.validate();
+  if (point_vote_stride < 1) throw InvalidArgument("point_vote_stride must be >= 1");
+  if (!(point_vote_bin > 0)) throw InvalidArgument("point_vote_bin must be > 0");
+  if (!(point_vote_below >= 0) || !(point_vote_ambiguity >= 0))
+    throw InvalidArgument("point_vote_below and point_vote_ambiguity must be >= 0");
   if (threads < 0) throw InvalidArgument("threads must be >= 0");
 }
 
@@ -111,6 +116,15 @@ void appendPriorGrid(const Prior& p, std::vector<Candidate>& out) {
     out.push_back({p.T_1_2 * Pose2(x * p.grid_translation_step, y * p.grid_translation_step,
                                    a * p.grid_rotation_step),
                    kPriorCandidate, kPriorCandidate});
+}
+
+// The returns of every `stride`-th ray of `free` (the others blanked), for cheap scores on a subsample.
+PointSet sampledPoints(const FreeSpace& free, std::size_t stride, double normal_neighbour_distance,
+                       double cell) {
+  FreeSpace sampled = free;
+  for (std::size_t k = 0; k < sampled.range.size(); ++k)
+    if (k % stride != 0) sampled.range[k] = 0.0f;
+  return PointSet(sampled, normal_neighbour_distance, cell);
 }
 
 bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
@@ -304,10 +318,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   // of M2's rays.
   if (end_points) {
     const std::size_t stride = options_.segment_end_point_stride;
-    FreeSpace sampled = m2.free_space;
-    for (std::size_t k = 0; k < sampled.range.size(); ++k)
-      if (k % stride != 0) sampled.range[k] = 0.0f;
-    const PointSet sub(sampled, po.normal_neighbour_distance, cell);
+    const PointSet sub = sampledPoints(m2.free_space, stride, po.normal_neighbour_distance, cell);
     bool changed = false;
     for (auto& sc : best)
       if (candidates[sc.index].corner1 == kSegmentEndCandidate) {
@@ -342,10 +353,17 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   if (!prior) refine.min_eigen_ratio = options_.refine_min_eigen_ratio;
   EvaluationScratch scratch;
   double best_score = -1e300, best_measure = 0;
-  for (std::size_t k : distinct) {
-    const RefineResult r = refineTransform(index, s2, candidates[k].T_1_2, refine, scratch);
-    Pose2 T = r.T_1_2;
-    if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = candidates[k].T_1_2;
+  // Refines T0 on the segments (or, `on_points`, on the returns), scores it, keeps the best.
+  std::vector<std::pair<double, Pose2>> scored;  // every refined candidate: score, pose
+  auto consider = [&](const Pose2& T0, bool on_points) {
+    Pose2 T;
+    if (on_points) {
+      const PointRefineResult pr = refineOnPoints(*pa, *pb, T0, po);
+      T = pr.ok ? pr.T_1_2 : T0;
+    } else {
+      T = refineTransform(index, s2, T0, refine, scratch).T_1_2;
+    }
+    if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = T0;
     const double m = measureTransform(index, s2, T, options_.final_test, scratch);
     const double conflict =
         freeSpaceConflict(m1.free_space, s2, T, options_.free_space_margin, options_.free_space_step) +
@@ -367,7 +385,63 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
       score -= prior->weight * (d.trans + d.rot);
     }
     ++result.candidates_refined;
+    scored.push_back({score, T});
     if (score > best_score) best_score = score, best_measure = m, result.T_1_2 = T, result.conflict = conflict;
+  };
+  for (std::size_t k : distinct) consider(candidates[k].T_1_2, false);
+
+  // Weak or ambiguous winners also try the peaks of a correlative search on the returns (point_vote).
+  // Both tests are fractions of what a perfect overlap would score (all of the shorter map's length
+  // matched, every return of the smaller scan agreeing), free of the scans' scale: the score under
+  // one, or a candidate elsewhere (beyond the suppression radius) within a small one of it.
+  const auto runnerUp = [&] {
+    double r = -1e300;
+    for (const auto& [sc, T] : scored)
+      if (!near(T, result.T_1_2, options_.nms_translation, options_.nms_rotation)) r = std::max(r, sc);
+    return r;
+  };
+  const double perfect =
+      point_score ? shorter + options_.point_score_weight *
+                                  static_cast<double>(std::min(pa->size(), pb->size()))
+                  : 0.0;
+  if (point_score && options_.point_vote &&
+      (best_score < options_.point_vote_below * perfect ||
+       runnerUp() > best_score - options_.point_vote_ambiguity * perfect)) {
+    const std::size_t stride = options_.point_vote_stride;
+    const PointSet sub = sampledPoints(m2.free_space, stride, po.normal_neighbour_distance, cell);
+    const std::vector<double> rotations =
+        rotationHypotheses(s1, s2, options_.segment_end_min_length, options_.segment_end_max_segments,
+                           options_.point_vote_bin, options_.point_vote_rotations);
+    std::vector<Candidate> peaks;
+    std::vector<double> votes;
+    pointVoteCandidates(pa->points(), sub.points(), rotations, options_.point_vote_search, peaks,
+                        votes);
+    // The correlation sees only agreement: a shift that lays a long wall along a long wall gathers
+    // many votes even where it puts other returns into space the other scan saw empty. The peaks
+    // are ranked by the point part of the refined score instead, on the voting subsample.
+    std::vector<std::pair<double, std::size_t>> ranked;  // (-score, peak): ascending = best first
+    const SensorReturns returns1 = sensorReturns(m1.free_space, stride);
+    const SensorReturns returns2 = sensorReturns(m2.free_space, stride);
+    for (std::size_t k = 0; k < peaks.size(); ++k) {
+      const Pose2& T = peaks[k].T_1_2;
+      const double margin = options_.free_space_margin;
+      const double agree =
+          static_cast<double>(stride * pointInliers(*pa, sub, T, options_.point_score_distance));
+      const double contradict =
+          static_cast<double>(pointConflict(m1.free_space, returns2, T, margin) +
+                              pointConflict(m2.free_space, returns1, T.inverse(), margin));
+      ranked.push_back(
+          {-(options_.point_score_weight * agree - options_.point_conflict_weight * contradict), k});
+    }
+    std::sort(ranked.begin(), ranked.end());
+    // Refined on the returns: the segments of such a pair are what misled the corner candidates,
+    // and on them a peak a decimetre off slides along its walls (P1 prior none, correct % intel aces
+    // orebro, window 5 m: 77.9 80.9 81.5 refined on the segments, 79.6 82.0 82.8 on the returns). Not
+    // deduplicated against the corner and segment-end starts: a start a few decimetres from a peak
+    // may have refined into another basin.
+    for (std::size_t k = 0; k < std::min(ranked.size(), options_.point_vote_refine); ++k)
+      consider(peaks[ranked[k].second].T_1_2, true);
+    result.candidates_generated += peaks.size();
   }
   // Without a segment match, T_1_2 is still the prior (or identity): with a prior, the points alone
   // may find the pose, so the polish runs whenever there is something to start from.

@@ -112,6 +112,31 @@ struct MatcherOptions {
   double point_score_distance = 0.1;
   double point_conflict_weight = 0.2;
   std::size_t point_conflict_stride = 4;
+  // - A correlative search on the returns (candidates.h, pointVoteCandidates) for the rotations most
+  //   wall length agrees on (rotationHypotheses over the segment-end segments): where the shared walls
+  //   are all parallel or only one is shared (a turn of more than 90 degrees leaves little overlap to
+  //   a 180-degree fan), no corner and no segment end lands near the truth, but the clutter and wall
+  //   pieces the two scans share still correlate there. Run only when the winner is weak or
+  //   ambiguous, so most pairs pay nothing for it: its refined score is below `point_vote_below`
+  //   times that of a perfect overlap (the shorter map's length plus point_score_weight per return of
+  //   the smaller scan), or a refined candidate away from it (nms_*) scores within
+  //   `point_vote_ambiguity` times that. Each rotation's `per_rotation` best peaks are ranked by the
+  //   point part of the score (on every `point_vote_stride`-th return of M2, which also vote) and the
+  //   `point_vote_refine` best are refined on the returns and scored as the other candidates.
+  //   P1 prior none, correct % intel aces csail freiburg-101 orebro fhw: 76.6 80.2 85.4 90.0 80.6 89.3
+  //   without it; 79.8 82.0 85.6 92.1 83.2 89.7 for weak winners only at 0.4; 80.4 82.2 86.1 92.1
+  //   83.6 89.9 at 0.5; 80.6 83.1 86.4 92.1 83.6 89.9 with the ambiguous ones too at 0.02 (at 0.05:
+  //   80.5 83.1 86.4 92.1 83.6 90.1, but orebro's P3 ATE went from 0.363 to 0.471 m, its steps
+  //   without odometry placed a centimetre or two differently); 80.4 83.6 86.4 91.8 83.6 90.6 for
+  //   every pair, at about twice the median time.
+  bool point_vote = true;
+  double point_vote_below = 0.5;
+  double point_vote_ambiguity = 0.02;
+  std::size_t point_vote_rotations = 6;
+  double point_vote_bin = 0.0349065850;  // radians (2 degrees)
+  std::size_t point_vote_stride = 4;
+  PointVoteOptions point_vote_search;
+  std::size_t point_vote_refine = 4;
   double nms_translation = 0.3;        // metres: candidates closer than this and ...
   double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
   // Random generator: stop widening once the best measure reaches this fraction of the shorter map.

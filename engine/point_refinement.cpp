@@ -1,6 +1,7 @@
 #include "engine/point_refinement.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 #include "engine/error.h"
@@ -13,7 +14,9 @@ void PointRefineOptions::validate() const {
     throw InvalidArgument("point refinement gates must be > 0");
 }
 
-PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(cell) {
+// The grid's cells are half the largest gate: a look-up at that gate visits at most 5 x 5 of them
+// (1 m square at 0.4 m) rather than 3 x 3 cells of the gate (1.2 m), and one at a quarter of it 2 x 2.
+PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(cell / 2) {
   if (!(cell > 0)) throw InvalidArgument("PointSet cell must be > 0");
   const std::size_t m = f.range.size();
   std::vector<Vec2> raw(m);
@@ -61,22 +64,29 @@ PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(ce
   items_.resize(p_.size());
   std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
   for (std::size_t k = 0; k < p_.size(); ++k) items_[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
+  cell_points_.reserve(items_.size());
+  for (std::uint32_t k : items_) cell_points_.push_back(p_[k]);
 }
 
 long PointSet::nearest(const Vec2& q, double gate) const {
   if (p_.empty()) return -1;
-  const long cx = static_cast<long>(std::floor((q.x() - x0_) / cell_));
-  const long cy = static_cast<long>(std::floor((q.y() - y0_) / cell_));
+  // Only the cells the gate's square overlaps (a hair wider, so rounding cannot drop a point within
+  // the gate): a point outside them is farther than the gate on x or y.
+  const double reach = gate * (1 + 1e-9) + 1e-12;
+  const long xa = std::max(0L, static_cast<long>(std::floor((q.x() - reach - x0_) / cell_)));
+  const long xb = std::min(nx_ - 1, static_cast<long>(std::floor((q.x() + reach - x0_) / cell_)));
+  const long ya = std::max(0L, static_cast<long>(std::floor((q.y() - reach - y0_) / cell_)));
+  const long yb = std::min(ny_ - 1, static_cast<long>(std::floor((q.y() + reach - y0_) / cell_)));
   long best = -1;
   double best_d2 = gate * gate;
   // Cells in a fixed order and points in index order; strict < keeps the lowest index among
   // equidistant points.
-  for (long y = std::max(0L, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y)
-    for (long x = std::max(0L, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
+  for (long y = ya; y <= yb; ++y)
+    for (long x = xa; x <= xb; ++x) {
       const std::size_t c = static_cast<std::size_t>(y * nx_ + x);
       for (std::uint32_t it = start_[c]; it < start_[c + 1]; ++it) {
         const std::uint32_t k = items_[it];
-        const double d2 = (p_[k] - q).squaredNorm();
+        const double d2 = (cell_points_[it] - q).squaredNorm();
         if (d2 < best_d2 || (d2 == best_d2 && best >= 0 && static_cast<long>(k) < best))
           best_d2 = d2, best = static_cast<long>(k);
       }
@@ -96,8 +106,10 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t used = 0;
     double lever2 = 0.0;
+    // T.apply with its sine and cosine taken once per iteration (the same arithmetic).
+    const double c = std::cos(T.theta), s = std::sin(T.theta);
     for (const Vec2& q2 : b.points()) {
-      const Vec2 q = T.apply(q2);
+      const Vec2 q(c * q2.x() - s * q2.y() + T.x, s * q2.x() + c * q2.y() + T.y);
       const long k = a.nearest(q, gate);
       if (k < 0) continue;
       ++used;
@@ -140,7 +152,10 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
 
 std::size_t pointInliers(const PointSet& a, const PointSet& b, const Pose2& T, double distance) {
   std::size_t n = 0;
-  for (const Vec2& q : b.points()) n += a.nearest(T.apply(q), distance) >= 0;
+  // T.apply with its sine and cosine taken once (the same arithmetic, so the same result).
+  const double c = std::cos(T.theta), s = std::sin(T.theta);
+  for (const Vec2& q : b.points())
+    n += a.nearest(Vec2(c * q.x() - s * q.y() + T.x, s * q.x() + c * q.y() + T.y), distance) >= 0;
   return n;
 }
 

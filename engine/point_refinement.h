@@ -31,16 +31,18 @@ class PointSet {
   std::size_t size() const { return p_.size(); }
   const std::vector<Vec2>& points() const { return p_; }
   const Vec2& normal(std::size_t k) const { return n_[k]; }  // zero when undefined
-  // Index of the nearest point within `gate` (gate <= the cell size), or -1.
+  // Index of the nearest point within `gate` (gate <= the constructor's cell), or -1; ties go to
+  // the lower index.
   long nearest(const Vec2& q, double gate) const;
 
  private:
   std::vector<Vec2> p_, n_;
-  double cell_;
+  double cell_;  // of the grid: half the constructor's cell
   double x0_ = 0, y0_ = 0;
   long nx_ = 0, ny_ = 0;
   std::vector<std::uint32_t> start_;  // cell -> [start_[c], start_[c+1]) in items_
   std::vector<std::uint32_t> items_;  // point indices, ascending within a cell
+  std::vector<Vec2> cell_points_;     // p_[items_[i]]: a cell's points side by side for the look-ups
 };
 
 struct PointRefineResult {

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "engine/free_space.h"
 #include "engine/refinement.h"
 #include "test_maps.h"
 
@@ -54,6 +55,32 @@ TEST(Evaluation, IndexedMeasureEqualsBruteForce) {
       const Pose2 T = Pose2(0.2 * u(rng), 0.2 * u(rng), 0.05 * u(rng)) * truth;
       EXPECT_EQ(measureTransform(index, m2, T, {}, scratch),
                 measureTransformBruteForce(room, m2, T, {}));
+    }
+  }
+}
+
+// Returns taken once (sensorReturns) give the conflict count of the FreeSpace overload, which is
+// FreeSpace::contains over every stride-th return moved into the other map.
+TEST(Evaluation, PointConflictOnReturnsTakenOnceEqualsThePerCallCount) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const auto room = testing::irregularRoom();
+  for (int k = 0; k < 200; ++k) {
+    const Pose2 g1(3 + u(rng), 3 + u(rng), 3 * u(rng)), g2(3 + u(rng), 3 + u(rng), 3 * u(rng));
+    FreeSpace f1 = testing::castFreeSpace(room, g1), f2 = testing::castFreeSpace(room, g2);
+    f2.sensor = Pose2(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));  // a laser off the robot's origin
+    const Pose2 T = Pose2(0.5 * u(rng), 0.5 * u(rng), 0.2 * u(rng)) * g1.inverse() * g2;
+    for (std::size_t stride : {1u, 4u}) {
+      std::size_t brute = 0;
+      for (std::size_t r = 0; r < f2.range.size(); r += stride) {
+        if (!(f2.range[r] > 0)) continue;
+        const double a = f2.angle_min + static_cast<double>(r) * f2.angle_increment;
+        const Vec2 p(f2.range[r] * std::cos(a), f2.range[r] * std::sin(a));
+        brute += f1.contains((T * f2.sensor).apply(p), 0.3);
+      }
+      const std::size_t per_call = pointConflict(f1, f2, T, 0.3, stride);
+      EXPECT_EQ(pointConflict(f1, sensorReturns(f2, stride), T, 0.3), per_call);
+      EXPECT_NEAR(static_cast<double>(per_call), static_cast<double>(brute), 1.0);  // rounding at a border
     }
   }
 }

@@ -223,6 +223,154 @@ TEST(Matcher, PriorGatesTheCandidates) {
   EXPECT_NEAR(gated.T_1_2.y, truth.y, 1e-6);
 }
 
+// A corridor whose walls run past both scans' view (so no segment end is shared and no two walls
+// cross) with a few posts along them that the segments leave out, as extraction drops such clutter:
+// only the returns fix the position along it. World frame; scan 1 at the origin's `pose1`.
+std::vector<Segment> postCorridorWalls() {
+  return {{{-10, 0}, {40, 0}}, {{40, 2.5}, {-10, 2.5}}};
+}
+std::vector<Segment> postCorridorWorld() {
+  auto w = postCorridorWalls();
+  // Posts of 0.15 m, at irregular places on both sides (walked so their faces are seen from the
+  // corridor).
+  for (const Vec2& c : {Vec2(2.3, 0.15), Vec2(3.9, 2.35), Vec2(5.6, 0.15), Vec2(7.1, 0.15),
+                        Vec2(8.4, 2.35), Vec2(11.0, 2.35), Vec2(12.7, 0.15)}) {
+    const double h = 0.075;
+    w.push_back({{c.x() - h, c.y() - h}, {c.x() + h, c.y() - h}});
+    w.push_back({{c.x() + h, c.y() - h}, {c.x() + h, c.y() + h}});
+    w.push_back({{c.x() + h, c.y() + h}, {c.x() - h, c.y() + h}});
+    w.push_back({{c.x() - h, c.y() + h}, {c.x() - h, c.y() - h}});
+  }
+  return w;
+}
+// The partial map of a scan at `pose` (world): the visible stretch of the two walls as segments (from
+// abeam of the sensor to `ahead` metres ahead) and the free space cast among walls and posts.
+PartialMap postCorridorView(const Pose2& pose, double ahead = 25) {
+  PartialMap m;
+  const double x0 = pose.x, x1 = pose.x + ahead;
+  m.segments = testing::transformed({{{x0, 0}, {x1, 0}}, {{x1, 2.5}, {x0, 2.5}}}, pose.inverse());
+  m.free_space = testing::castFreeSpace(postCorridorWorld(), pose);
+  return m;
+}
+
+TEST(Generators, RotationHypothesesAreTheDirectionsTheWallsAgreeOn) {
+  // One segment pair: exactly its rotation.
+  const std::vector<Segment> a = {{{0, 0}, {2 * std::cos(0.3), 2 * std::sin(0.3)}}};
+  const std::vector<Segment> b = {{{1, 1}, {1 + std::cos(-0.2), 1 + std::sin(-0.2)}}};
+  const auto one = rotationHypotheses(a, b, 0.3, 0, degToRad(2), 4);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_NEAR(one[0], 0.5, 1e-12);
+  // A room and its view turned by 2.2 rad: the true rotation leads (its walls all agree on it), the
+  // others are at least three bins apart, and no more than asked for come out.
+  const Pose2 truth(1.5, 0.8, 2.2);
+  const auto r =
+      rotationHypotheses(testing::irregularRoom(), partialView(truth), 0.3, 0, degToRad(2), 5);
+  ASSERT_EQ(r.size(), 5u);
+  EXPECT_NEAR(wrapAngle(r[0] - truth.theta), 0, 1e-9);
+  for (std::size_t i = 0; i < r.size(); ++i)
+    for (std::size_t j = i + 1; j < r.size(); ++j)
+      EXPECT_GE(std::abs(wrapAngle(r[i] - r[j])), 3 * degToRad(2) - degToRad(2.01));
+  // Segments shorter than the minimum give nothing.
+  EXPECT_TRUE(rotationHypotheses(a, b, 5.0, 0, degToRad(2), 4).empty());
+  EXPECT_THROW(rotationHypotheses(a, b, 0.3, 0, 0.0, 4), InvalidArgument);
+}
+
+TEST(Generators, PointVotePeaksAtTheTrueTranslation) {
+  // Scattered points and the same points seen from a pose (0.7, -1.1, 0.4): at the true rotation
+  // the vote peaks within half a cell of the true translation; at another rotation it does not.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  std::vector<Vec2> p1;
+  for (int k = 0; k < 150; ++k) p1.push_back({u(rng), u(rng)});
+  const Pose2 truth(0.7, -1.1, 0.4);
+  std::vector<Vec2> p2;
+  for (int k = 0; k < 150; k += 2) p2.push_back(truth.inverse().apply(p1[k]));
+  PointVoteOptions o;
+  std::vector<Candidate> c;
+  std::vector<double> votes;
+  pointVoteCandidates(p1, p2, {truth.theta, truth.theta + 0.7}, o, c, votes);
+  ASSERT_EQ(c.size(), 2 * o.per_rotation);
+  ASSERT_EQ(votes.size(), c.size());
+  EXPECT_EQ(c[0].corner1, kPointVoteCandidate);
+  EXPECT_LT(std::hypot(c[0].T_1_2.x - truth.x, c[0].T_1_2.y - truth.y), 0.5 * o.cell);
+  EXPECT_EQ(c[0].T_1_2.theta, truth.theta);
+  EXPECT_GE(votes[0], 75.0);  // every point of M2 agrees there
+  for (std::size_t k = 1; k < o.per_rotation; ++k) EXPECT_LE(votes[k], votes[k - 1]);
+  EXPECT_LT(votes[o.per_rotation], 0.5 * votes[0]);  // the wrong rotation's best peak
+  // Peaks of one rotation are apart.
+  for (std::size_t i = 0; i < o.per_rotation; ++i)
+    for (std::size_t j = i + 1; j < o.per_rotation; ++j)
+      EXPECT_GE(std::hypot(c[i].T_1_2.x - c[j].T_1_2.x, c[i].T_1_2.y - c[j].T_1_2.y),
+                o.nms_translation - o.cell);
+  // Outside the window the truth is not voted on.
+  PointVoteOptions small = o;
+  small.window = 0.5;
+  std::vector<Candidate> cs;
+  std::vector<double> vs;
+  pointVoteCandidates(p1, p2, {truth.theta}, small, cs, vs);
+  for (const auto& x : cs) EXPECT_GT(std::hypot(x.T_1_2.x - truth.x, x.T_1_2.y - truth.y), 0.3);
+  small.cell = 0;
+  EXPECT_THROW(pointVoteCandidates(p1, p2, {0.0}, small, cs, vs), InvalidArgument);
+}
+
+TEST(Matcher, PointVoteFindsACorridorPositionThatOnlyTheReturnsFix) {
+  const Pose2 pose1(0, 1.25, 0), pose2(1.1, 1.1, 0.05);
+  const Pose2 truth = pose1.inverse() * pose2;
+  const PartialMap m1 = postCorridorView(pose1), m2 = postCorridorView(pose2);
+  MatcherOptions o;
+  o.threads = 1;
+  o.point_vote_below = 1e9;  // run it whatever the best score (the gates are tested below)
+  const MatchResult r = Matcher(o).match(m1, m2);
+  const PoseError e = poseError(truth, r.T_1_2);
+  EXPECT_LT(e.trans, 0.03);
+  EXPECT_LT(e.rot, degToRad(0.5));
+  EXPECT_GT(r.candidates_generated, 0u);
+  // Without it, no corner (the walls are parallel), no shared segment end and nothing near the
+  // truth to polish from.
+  o.point_vote = false;
+  const PoseError without = poseError(truth, Matcher(o).match(m1, m2).T_1_2);
+  EXPECT_GT(without.trans, 0.15);
+}
+
+TEST(Matcher, PointVoteRunsForAmbiguousWinners) {
+  // Scan 2 sees its walls 1.5 m less far: its end-on-end candidates slide 1.5 m more than the
+  // start-on-start ones, and the two (both wrong) score within 2% of a perfect overlap of each
+  // other. With the default gates the ambiguity alone starts the search.
+  const Pose2 pose1(0, 1.25, 0), pose2(1.1, 1.1, 0.05);
+  const Pose2 truth = pose1.inverse() * pose2;
+  const PartialMap m1 = postCorridorView(pose1), m2 = postCorridorView(pose2, 23.5);
+  MatcherOptions o;
+  o.threads = 1;
+  EXPECT_LT(poseError(truth, Matcher(o).match(m1, m2).T_1_2).trans, 0.03);
+  o.point_vote_ambiguity = 0;
+  EXPECT_GT(poseError(truth, Matcher(o).match(m1, m2).T_1_2).trans, 0.15);
+}
+
+TEST(Matcher, PointVoteSkipsStrongUnambiguousWinners) {
+  // The room seen from two poses, with free space: the corner winner is strong and no other
+  // candidate comes close, so the vote stays off unless the gate is raised above any score.
+  const auto room = testing::irregularRoom();
+  const Pose2 pose1(1.0, 1.0, 0.3), pose2(2.2, 1.4, 0.9);
+  PartialMap m1 = testing::mapOf(testing::transformed(room, pose1.inverse()));
+  PartialMap m2 = testing::mapOf(testing::transformed(room, pose2.inverse()));
+  m1.free_space = testing::castFreeSpace(room, pose1);
+  m2.free_space = testing::castFreeSpace(room, pose2);
+  MatcherOptions o;
+  o.threads = 1;
+  o.point_vote = false;
+  const MatchResult off = Matcher(o).match(m1, m2);
+  o.point_vote = true;
+  const MatchResult gated = Matcher(o).match(m1, m2);
+  o.point_vote_below = 1e9;
+  const MatchResult always = Matcher(o).match(m1, m2);
+  EXPECT_EQ(gated.candidates_generated, off.candidates_generated);
+  EXPECT_EQ(gated.candidates_refined, off.candidates_refined);
+  EXPECT_GT(always.candidates_refined, off.candidates_refined);
+  EXPECT_EQ(gated.T_1_2.x, off.T_1_2.x);
+  const Pose2 truth = pose1.inverse() * pose2;
+  EXPECT_LT(poseError(truth, always.T_1_2).trans, 0.02);
+}
+
 TEST(Matcher, EmptyMapsGiveNoMatch) {
   const Matcher matcher;
   const MatchResult r = matcher.match(PartialMap{}, testing::mapOf(testing::irregularRoom()));
@@ -242,6 +390,15 @@ TEST(Matcher, RejectsBadOptions) {
   EXPECT_THROW(Matcher{o}, InvalidArgument);
   o = {};
   o.point_score_distance = 0;
+  EXPECT_THROW(Matcher{o}, InvalidArgument);
+  o = {};
+  o.point_vote_stride = 0;
+  EXPECT_THROW(Matcher{o}, InvalidArgument);
+  o = {};
+  o.point_vote_search.window = 0;
+  EXPECT_THROW(Matcher{o}, InvalidArgument);
+  o = {};
+  o.point_vote_ambiguity = -1;
   EXPECT_THROW(Matcher{o}, InvalidArgument);
   EXPECT_THROW(Method::parse("fastest"), InvalidArgument);
 }

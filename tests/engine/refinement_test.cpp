@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
 #include <vector>
+
+#include "engine/point_refinement.h"
 
 #include "engine/error.h"
 
@@ -68,6 +72,36 @@ TEST(Refinement, TruncatedStepConvergesWhereEverythingIsConstrained) {
   EXPECT_NEAR(r.T_1_2.x, truth.x, 1e-6);
   EXPECT_NEAR(r.T_1_2.y, truth.y, 1e-6);
   EXPECT_NEAR(wrapAngle(r.T_1_2.theta - truth.theta), 0, 1e-7);
+}
+
+// PointSet::nearest visits only the cells the gate reaches; it must answer as a brute-force scan of
+// every point does (the nearest within the gate, the lowest index among equals), including points
+// on cell boundaries and at exactly the gate.
+TEST(PointSetNearest, EqualsBruteForce) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  FreeSpace f;
+  f.angle_min = -1.5;
+  f.angle_increment = 0.01;
+  for (int k = 0; k < 300; ++k) f.range.push_back(static_cast<float>(0.5 + 4.5 * std::abs(u(rng)) / 3));
+  const double cell = 0.4;
+  const PointSet set(f, 0.25, cell);
+  const auto& p = set.points();
+  std::vector<Vec2> queries;
+  for (int k = 0; k < 3000; ++k) queries.push_back({u(rng) + 2, u(rng)});
+  for (int k = 0; k < 200; ++k) queries.push_back(p[k] + Vec2(0.1, 0.0));   // a point exactly at 0.1
+  for (int k = 0; k < 200; ++k) queries.push_back(p[k] + Vec2(0.0, -0.4));  // a cell away
+  for (double gate : {0.02, 0.05, 0.1, 0.25, 0.4}) {
+    for (const Vec2& q : queries) {
+      long best = -1;
+      double best_d2 = gate * gate;
+      for (std::size_t k = 0; k < p.size(); ++k) {
+        const double d2 = (p[k] - q).squaredNorm();
+        if (d2 < best_d2) best_d2 = d2, best = static_cast<long>(k);
+      }
+      ASSERT_EQ(set.nearest(q, gate), best) << "gate " << gate << " at " << q.transpose();
+    }
+  }
 }
 
 TEST(Refinement, RejectsBadEigenRatio) {
