@@ -159,6 +159,12 @@ void pairSegmentEnds(const std::vector<Segment>& segments1, const std::vector<Se
 
 namespace selfloc {
 
+void addRotation(std::vector<double>& rotations, double theta, double bin) {
+  if (std::none_of(rotations.begin(), rotations.end(),
+                   [&](double r) { return std::abs(wrapAngle(r - theta)) < bin; }))
+    rotations.push_back(theta);
+}
+
 std::vector<double> rotationHypotheses(const std::vector<Segment>& segments1,
                                        const std::vector<Segment>& segments2, double min_length,
                                        std::size_t max_segments, double bin, std::size_t count) {

@@ -100,6 +100,9 @@ std::vector<double> rotationHypotheses(const std::vector<Segment>& segments1,
                                        const std::vector<Segment>& segments2, double min_length,
                                        std::size_t max_segments, double bin, std::size_t count);
 
+// Appends `theta` to `rotations` unless one of them lies within `bin` of it (angles wrapped).
+void addRotation(std::vector<double>& rotations, double theta, double bin);
+
 struct PointVoteOptions {
   // Metres: translations within +-window on x and y are voted on (the integration's window search
   // spans 3.5 m too: a step without odometry moves up to 3 m).

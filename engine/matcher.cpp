@@ -409,9 +409,14 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
        runnerUp() > best_score - options_.point_vote_ambiguity * perfect)) {
     const std::size_t stride = options_.point_vote_stride;
     const PointSet sub = sampledPoints(m2.free_space, stride, po.normal_neighbour_distance, cell);
-    const std::vector<double> rotations =
+    std::vector<double> rotations =
         rotationHypotheses(s1, s2, options_.segment_end_min_length, options_.segment_end_max_segments,
                            options_.point_vote_bin, options_.point_vote_rotations);
+    // The winner's heading too: in a corridor the segments fix the rotation and leave the position
+    // along it free, so a weak winner's rotation is often right when its translation is not.
+    // P1 prior none, correct % intel aces csail freiburg-101 orebro fhw: 80.6 83.1 86.4 92.1 83.6 89.9
+    // without it, 80.4 83.4 86.8 92.1 83.6 90.1 with it.
+    addRotation(rotations, result.T_1_2.theta, options_.point_vote_bin);
     std::vector<Candidate> peaks;
     std::vector<double> votes;
     pointVoteCandidates(pa->points(), sub.points(), rotations, options_.point_vote_search, peaks,

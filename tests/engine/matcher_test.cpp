@@ -275,6 +275,19 @@ TEST(Generators, RotationHypothesesAreTheDirectionsTheWallsAgreeOn) {
   EXPECT_THROW(rotationHypotheses(a, b, 0.3, 0, 0.0, 4), InvalidArgument);
 }
 
+TEST(Generators, AddRotationSkipsOnesWithinABin) {
+  std::vector<double> r = {0.5, -3.1};
+  addRotation(r, 0.52, 0.035);  // within a bin of 0.5
+  addRotation(r, 3.16, 0.035);  // within a bin of -3.1 across the wrap at pi
+  ASSERT_EQ(r.size(), 2u);
+  addRotation(r, 1.0, 0.035);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[2], 1.0);
+  std::vector<double> none;
+  addRotation(none, 0.2, 0.035);
+  EXPECT_EQ(none, std::vector<double>{0.2});
+}
+
 TEST(Generators, PointVotePeaksAtTheTrueTranslation) {
   // Scattered points and the same points seen from a pose (0.7, -1.1, 0.4): at the true rotation
   // the vote peaks within half a cell of the true translation; at another rotation it does not.
