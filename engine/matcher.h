@@ -128,7 +128,10 @@ struct MatcherOptions {
   //   83.6 89.9 at 0.5; 80.6 83.1 86.4 92.1 83.6 89.9 with the ambiguous ones too at 0.02 (at 0.05:
   //   80.5 83.1 86.4 92.1 83.6 90.1, but orebro's P3 ATE went from 0.363 to 0.471 m, its steps
   //   without odometry placed a centimetre or two differently); 80.4 83.6 86.4 91.8 83.6 90.6 for
-  //   every pair, at about twice the median time.
+  //   every pair, at about twice the median time. With the winner's heading among the rotations:
+  //   80.4 83.4 86.8 92.1 83.6 90.1 refining the best 4 peaks, 80.5 83.6 87.1 92.4 83.6 90.1 the best 6
+  //   (8: no better; 8 rotations: 80.4 83.4 87.1 92.4 83.6 90.1; point_vote_below 0.6: 80.4 83.8 87.1
+  //   92.4 83.2 90.3 at up to 2.4 ms median).
   bool point_vote = true;
   double point_vote_below = 0.5;
   double point_vote_ambiguity = 0.02;
@@ -136,7 +139,7 @@ struct MatcherOptions {
   double point_vote_bin = 0.0349065850;  // radians (2 degrees)
   std::size_t point_vote_stride = 4;
   PointVoteOptions point_vote_search;
-  std::size_t point_vote_refine = 4;
+  std::size_t point_vote_refine = 6;
   double nms_translation = 0.3;        // metres: candidates closer than this and ...
   double nms_rotation = 0.0872664626;  // ... this (radians) to a better one are the same solution
   // Random generator: stop widening once the best measure reaches this fraction of the shorter map.

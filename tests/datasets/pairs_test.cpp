@@ -45,8 +45,8 @@ TEST_P(P1Floors, CorrectRateAboveFloor) {
 
 INSTANTIATE_TEST_SUITE_P(
     Radish, P1Floors,
-    ::testing::Values(Floor{"intel", PriorKind::None, 0.79, 0.05},   // measured 80.4%
-                      Floor{"aces", PriorKind::None, 0.82, 0.05},    // measured 83.4%
+    ::testing::Values(Floor{"intel", PriorKind::None, 0.79, 0.05},   // measured 80.5%
+                      Floor{"aces", PriorKind::None, 0.82, 0.05},    // measured 83.6%
                       Floor{"intel", PriorKind::Noisy, 0.83, 0.05},  // measured 85.3%
                       Floor{"aces", PriorKind::Noisy, 0.86, 0.05}),  // measured 88.8%
     [](const auto& info) {
