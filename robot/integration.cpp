@@ -16,6 +16,7 @@ void IntegrateOptions::validate() const {
   if (!(min_measure_fraction >= 0 && min_measure_fraction <= 1))
     throw InvalidArgument("min_measure_fraction must be in [0, 1]");
   if (threads < 0) throw InvalidArgument("threads must be >= 0");
+  if (!(weak_match_margin >= 0 && weak_match_margin <= 1)) throw InvalidArgument("weak_match_margin must be in [0, 1]");
   if (submap_scans < 1) throw InvalidArgument("submap_scans must be >= 1");
   if (!(submap_min_inliers >= 0 && submap_min_inliers <= 1 && recovery_min_inliers >= 0 && recovery_min_inliers <= 1))
     throw InvalidArgument("submap_min_inliers and recovery_min_inliers must be in [0, 1]");
@@ -330,6 +331,21 @@ IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptio
       std::optional<Refined> best = refineBest(submap, points[k], starts, options.submap_max_shift, options.submap_min_inliers,
                                                measured_prior ? options.submap_odometry_margin : options.submap_guess_margin,
                                                options.point_match, odometry);
+      if (fell_back && r.found) {
+        // A segment match below min_measure_fraction is not trusted by its measure, but it is still
+        // a start: a scan that shares only a few walls with its local map has a low measure, and
+        // on csail, whose odometry turns more than 5 degrees wrong in 188 of its 405 steps, the
+        // prior's basin then ended at the wrong heading (steps 23 and 363: 10 degrees off, half the
+        // returns agreeing) while the weak match lay within half a degree of the reference. When
+        // another start holds the scan, the weak match must hold weak_match_margin of the returns
+        // more than it.
+        const std::optional<Refined> w =
+            refineBest(submap, points[k], {{r.T_1_2, options.submap_max_shift / 10}}, options.submap_max_shift,
+                       options.submap_min_inliers, 0.0, options.point_match, odometry);
+        if (w && (!best || static_cast<double>(w->inliers) >
+                               static_cast<double>(best->inliers) + options.weak_match_margin * static_cast<double>(points[k].size())))
+          best = w;
+      }
       if (!best && prior && options.recovery) {
         // Neither basin holds the scan: the prior is further off than its gate (csail's odometry
         // turns up to 30 degrees wrong). Wider: the segments within a wide gate, and the prior turned.

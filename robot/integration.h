@@ -35,8 +35,9 @@ inline PoseSearchOptions integrationSearch() {
 struct IntegrateOptions {
   bool use_odometry = true;           // ODOM increments as the prior (robot/odometry.h)
   std::size_t local_map_scans = 5;    // previous scans whose segments form the local map
-  // A segment match whose measure is below this fraction of the new scan's segment length is not a
-  // start of the point refinement (and, without one, the scan is a fallback).
+  // A segment match whose measure is below this fraction of the new scan's segment length is not
+  // trusted as the pose: it is refined only after the prior (weak_match_margin), and without a
+  // refinement that holds the scan is a fallback.
   double min_measure_fraction = 0.3;
   double prior_max_translation = 0.5;  // metres: odometry gate
   double prior_max_rotation_deg = 15;  // degrees
@@ -57,6 +58,11 @@ struct IntegrateOptions {
   // motion (no odometry) is not, and along a featureless corridor both starts hold as many returns.
   double submap_odometry_margin = 0.0;
   double submap_guess_margin = 0.05;
+  // A segment match below min_measure_fraction is refined too, after the others, and replaces their
+  // best only if more than this fraction of the returns more agree with it (integrateLog): a weak
+  // match is less of a measurement than odometry, and with no margin aces' steps changed by a return
+  // or two each (its ATE went from 0.089 to 0.094 m, csail's from 0.100 to 0.089 m).
+  double weak_match_margin = 0.03;
   // Recovery when neither the segments nor the prior's basin hold the scan: the corner matcher gated
   // to recovery_gate_* around the prior, and the prior turned by multiples of
   // recovery_rotation_step_deg up to recovery_max_rotation_deg either way, each refined on the

@@ -144,6 +144,29 @@ TEST(IntegrateMarginalLoops, OrebroClosingLoopJoinsTheGraph) {
   EXPECT_LT(d.rot, degToRad(3.0));  // measured 1.8 degrees
 }
 
+// Csail's odometry turns more than 5 degrees wrong in 188 of its 405 steps. At steps 17, 23 and 363
+// the segment match is within a degree of the reference but below min_measure_fraction (a few walls
+// shared with the local map), and the prior's basin ends 6-10 degrees off with half the returns
+// agreeing: the weak match, refined after the prior (weak_match_margin), holds many more. Without
+// loop closure, so the sequential steps themselves are checked.
+TEST(IntegrateWeakMatches, CsailLowMeasureStepsKeepTheirHeading) {
+  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/csail-corrected.log.gz";
+  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
+  const laser::CarmenLog log = laser::readCarmenLog(path);
+  IntegrateOptions o;
+  o.loop_closure = false;
+  const IntegrationResult r = integrateLog(log, o);
+  ASSERT_EQ(r.poses.size(), log.scans.size());
+  // Measured 0.6, 0.9 and 0.1 degrees (6.5, 10.6 and 9.6 without the weak matches).
+  for (const std::size_t k : {17u, 23u, 363u}) {
+    const PoseError d = poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose), r.poses[k - 1].inverse() * r.poses[k]);
+    EXPECT_LT(d.rot, degToRad(2.0)) << "step " << k;
+    EXPECT_LT(d.trans, 0.06) << "step " << k;  // measured 0.025, 0.022, 0.051 m
+  }
+  const AlignedErrors e = errorsOf(log, r);
+  EXPECT_LT(e.rpe_rot_deg, 0.9);  // measured 0.78 deg (1.08 without)
+}
+
 struct RealFloor {
   const char* dataset;
   double max_ate_m, max_rpe_trans_m, max_rpe_rot_deg, min_free_iou;
@@ -171,7 +194,7 @@ INSTANTIATE_TEST_SUITE_P(
     Radish, IntegrateReal,
     ::testing::Values(RealFloor{"intel", 0.08, 0.040, 0.62, 0.90},         // measured 0.062 m, 0.036 m, 0.54 deg, 0.935
                       RealFloor{"aces", 0.10, 0.053, 0.40, 0.89},          // measured 0.089 m, 0.048 m, 0.33 deg, 0.925
-                      RealFloor{"csail", 0.15, 0.047, 1.25, 0.82},         // measured 0.100 m, 0.041 m, 1.08 deg, 0.870
+                      RealFloor{"csail", 0.12, 0.042, 0.85, 0.84},         // measured 0.096 m, 0.037 m, 0.73 deg, 0.875
                       RealFloor{"freiburg_101", 0.075, 0.047, 0.31, 0.87},  // measured 0.062 m, 0.043 m, 0.27 deg, 0.901
                       RealFloor{"fhw", 0.17, 0.056, 0.50, 0.88},           // measured 0.128 m, 0.052 m, 0.44 deg, 0.922
                       // ODOM on 17 of 236 steps: the rest placed by window-search hypotheses.
