@@ -31,6 +31,11 @@ AlignedErrors errorsOf(const laser::CarmenLog& log, const IntegrationResult& r) 
   return *reportOf(log, r, true, true).errors;
 }
 
+// How far the integrated step k-1 -> k is from the reference's.
+PoseError stepError(const laser::CarmenLog& log, const IntegrationResult& r, std::size_t k) {
+  return poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose), r.poses[k - 1].inverse() * r.poses[k]);
+}
+
 TEST(IntegrateSimulated, OfficeWithoutOdometryBelowFiveCentimetres) {
   const laser::CarmenLog log = laser::readCarmenLog(std::string(SELFLOC_DATA_DIR) + "/office.log");
   IntegrateOptions o;
@@ -62,8 +67,7 @@ TEST(IntegrateSimulated, DoorsChangingBetweenPassesCauseNoWrongMatch) {
   EXPECT_LT(e.ate_rmse_m, 0.05);
   // Every sequential step is right to 5 cm / 1 degree: no scan was matched onto a wrong place.
   for (std::size_t k = 1; k < r.poses.size(); ++k) {
-    const PoseError d = poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose),
-                                  r.poses[k - 1].inverse() * r.poses[k]);
+    const PoseError d = stepError(log, r, k);
     EXPECT_LT(d.trans, 0.05) << "scan " << k;
     EXPECT_LT(d.rot, degToRad(1.0)) << "scan " << k;
   }
@@ -126,7 +130,7 @@ TEST(IntegrateRestarts, OrebroLowOverlapStepLandsAtTheTruth) {
   const IntegrationResult r = integrateLog(log, o);
   const std::size_t k = 213;
   ASSERT_GT(r.poses.size(), k);
-  const PoseError d = poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose), r.poses[k - 1].inverse() * r.poses[k]);
+  const PoseError d = stepError(log, r, k);
   EXPECT_LT(d.trans, 0.1);  // measured 0.04 m (0.30 m without the restarts)
   EXPECT_LT(d.rot, degToRad(2.0));  // measured 0.5 degrees (7.0 without)
 }
@@ -163,7 +167,7 @@ TEST(IntegrateWeakMatches, CsailLowMeasureStepsKeepTheirHeading) {
   ASSERT_EQ(r.poses.size(), log.scans.size());
   // Measured 0.6, 0.9 and 0.1 degrees (6.5, 10.6 and 9.6 without the weak matches).
   for (const std::size_t k : {17u, 23u, 363u}) {
-    const PoseError d = poseError(relativePose(log.scans[k - 1].pose, log.scans[k].pose), r.poses[k - 1].inverse() * r.poses[k]);
+    const PoseError d = stepError(log, r, k);
     EXPECT_LT(d.rot, degToRad(2.0)) << "step " << k;
     EXPECT_LT(d.trans, 0.06) << "step " << k;  // measured 0.025, 0.022, 0.051 m
   }
