@@ -155,10 +155,6 @@ void pairSegmentEnds(const std::vector<Segment>& segments1, const std::vector<Se
     }
 }
 
-}  // namespace selfloc
-
-namespace selfloc {
-
 void addRotation(std::vector<double>& rotations, double theta, double bin) {
   if (std::none_of(rotations.begin(), rotations.end(),
                    [&](double r) { return std::abs(wrapAngle(r - theta)) < bin; }))
