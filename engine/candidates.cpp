@@ -249,7 +249,7 @@ struct TranslationGrid {
 void vote(const TranslationGrid& g, const std::vector<Vec2>& thin, const std::vector<Vec2>& points2,
           double theta, std::vector<std::uint32_t>& votes) {
   std::fill(votes.begin(), votes.end(), 0u);
-  const Pose2 R(0, 0, theta);
+  const PoseApplier R(Pose2(0, 0, theta));
   const double inv = 1.0 / g.cell;
   for (const Vec2& p2 : points2) {
     const Vec2 q = R.rotate(p2);

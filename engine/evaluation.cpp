@@ -113,11 +113,7 @@ double measureTransform(const SegmentIndex& index, const std::vector<Segment>& m
   scratch.reset(m1.size());
   const SegmentTest test(options);
   SegmentMatch m;
-  // s.transformed(T) with the sine and cosine taken once (the same arithmetic as Pose2::apply).
-  const double c = std::cos(T.theta), sn = std::sin(T.theta);
-  auto apply = [&](const Vec2& p) {
-    return Vec2(c * p.x() - sn * p.y() + T.x, sn * p.x() + c * p.y() + T.y);
-  };
+  const PoseApplier apply(T);  // s.transformed(T), the same bits
   for (const Segment& s : m2) {
     const Segment q{apply(s.a), apply(s.b)};
     index.forEachNear(q, scratch.stamp, scratch.epoch, [&](std::uint32_t i) {

@@ -19,11 +19,7 @@ double freeSpaceConflict(const FreeSpace& free, const std::vector<Segment>& segm
                          double margin, double step) {
   if (free.empty()) return 0.0;
   const Pose2 to_sensor = free.sensor.inverse() * T;
-  // s.transformed(to_sensor) with the sine and cosine taken once (the same arithmetic).
-  const double c = std::cos(to_sensor.theta), sn = std::sin(to_sensor.theta);
-  auto apply = [&](const Vec2& p) {
-    return Vec2(c * p.x() - sn * p.y() + to_sensor.x, sn * p.x() + c * p.y() + to_sensor.y);
-  };
+  const PoseApplier apply(to_sensor);  // s.transformed(to_sensor), the same bits
   double conflict = 0.0;
   for (const Segment& s : segments) {
     const Segment m{apply(s.a), apply(s.b)};
@@ -54,12 +50,9 @@ std::size_t pointConflict(const FreeSpace& free, const SensorReturns& returns, c
   if (free.empty() || returns.points.empty()) return 0;
   // Sensor frame of the returns -> sensor frame of `free`, composed once.
   const Pose2 to = free.sensor.inverse() * T * returns.sensor;
-  const double c = std::cos(to.theta), s = std::sin(to.theta);  // taken once, not per point
+  const PoseApplier apply(to);
   std::size_t n = 0;
-  for (const Vec2& p : returns.points) {
-    const Vec2 q(c * p.x() - s * p.y() + to.x, s * p.x() + c * p.y() + to.y);  // to.apply(p)
-    n += free.containsInSensorFrame(q, margin);
-  }
+  for (const Vec2& p : returns.points) n += free.containsInSensorFrame(apply(p), margin);
   return n;
 }
 

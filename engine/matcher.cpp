@@ -351,6 +351,13 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
 
   RefineOptions refine = options_.refine;
   if (!prior) refine.min_eigen_ratio = options_.refine_min_eigen_ratio;
+  // The returns the prior-free score counts in the other scan's free space, sampled once for all
+  // the candidates it scores.
+  SensorReturns conflict1, conflict2;
+  if (point_score) {
+    conflict1 = sensorReturns(m1.free_space, options_.point_conflict_stride);
+    conflict2 = sensorReturns(m2.free_space, options_.point_conflict_stride);
+  }
   EvaluationScratch scratch;
   double best_score = -1e300, best_measure = 0;
   // Refines T0 on the segments (or, `on_points`, on the returns), scores it, keeps the best.
@@ -373,12 +380,10 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     if (point_score) {
       score += options_.point_score_weight *
                static_cast<double>(pointInliers(*pa, *pb, T, options_.point_score_distance));
-      const std::size_t stride = options_.point_conflict_stride;
       const double margin = options_.free_space_margin;
       score -= options_.point_conflict_weight *
-               static_cast<double>(pointConflict(m1.free_space, m2.free_space, T, margin, stride) +
-                                   pointConflict(m2.free_space, m1.free_space, T.inverse(), margin,
-                                                 stride));
+               static_cast<double>(pointConflict(m1.free_space, conflict2, T, margin) +
+                                   pointConflict(m2.free_space, conflict1, T.inverse(), margin));
     }
     if (prior) {
       const PoseError d = poseError(prior->T_1_2, T);

@@ -181,11 +181,10 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t used = 0;
-    const double c = std::cos(T.theta), s = std::sin(T.theta);
+    const PoseApplier apply(T);
     for (std::size_t i = 0; i < scan.size(); ++i) {
-      const Vec2& a = scan.points[i];
-      const Vec2 q(c * a.x() - s * a.y() + T.x, s * a.x() + c * a.y() + T.y);
-      const Vec2 v(c * scan.view[i].x() - s * scan.view[i].y(), s * scan.view[i].x() + c * scan.view[i].y());
+      const Vec2 q = apply(scan.points[i]);
+      const Vec2 v = apply.rotate(scan.view[i]);
       const long k = map.nearest(q, v, gate, true);
       if (k < 0) {
         // No line near: the nearest point, if any (far clutter ahead in a corridor: sparse, but the

@@ -106,10 +106,9 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t used = 0;
     double lever2 = 0.0;
-    // T.apply with its sine and cosine taken once per iteration (the same arithmetic).
-    const double c = std::cos(T.theta), s = std::sin(T.theta);
+    const PoseApplier apply(T);
     for (const Vec2& q2 : b.points()) {
-      const Vec2 q(c * q2.x() - s * q2.y() + T.x, s * q2.x() + c * q2.y() + T.y);
+      const Vec2 q = apply(q2);
       const long k = a.nearest(q, gate);
       if (k < 0) continue;
       ++used;
@@ -152,10 +151,8 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
 
 std::size_t pointInliers(const PointSet& a, const PointSet& b, const Pose2& T, double distance) {
   std::size_t n = 0;
-  // T.apply with its sine and cosine taken once (the same arithmetic, so the same result).
-  const double c = std::cos(T.theta), s = std::sin(T.theta);
-  for (const Vec2& q : b.points())
-    n += a.nearest(Vec2(c * q.x() - s * q.y() + T.x, s * q.x() + c * q.y() + T.y), distance) >= 0;
+  const PoseApplier apply(T);
+  for (const Vec2& q : b.points()) n += a.nearest(apply(q), distance) >= 0;
   return n;
 }
 

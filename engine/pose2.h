@@ -46,6 +46,16 @@ struct Pose2 {
   }
 };
 
+// A pose ready to move many points: its sine and cosine taken once. The same arithmetic as
+// Pose2::apply and Pose2::rotate, so the same bits, without two transcendental calls a point (the
+// inner loops of the measure, the refinements and the free-space counts).
+struct PoseApplier {
+  explicit PoseApplier(const Pose2& T) : c(std::cos(T.theta)), s(std::sin(T.theta)), x(T.x), y(T.y) {}
+  Vec2 operator()(const Vec2& p) const { return {c * p.x() - s * p.y() + x, s * p.x() + c * p.y() + y}; }
+  Vec2 rotate(const Vec2& v) const { return {c * v.x() - s * v.y(), s * v.x() + c * v.y()}; }
+  double c, s, x, y;
+};
+
 // Relative pose T_ij = g_i^-1 * g_j: the pose of j in the frame of i.
 inline Pose2 relativePose(const Pose2& g_i, const Pose2& g_j) { return g_i.inverse() * g_j; }
 
