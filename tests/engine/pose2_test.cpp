@@ -52,5 +52,19 @@ TEST(Pose2, PoseErrorMeasuresTheResidualMotion) {
   EXPECT_NEAR(e.rot, 0.02, 1e-12);
 }
 
+// The inner loops rely on PoseApplier giving Pose2::apply's and Pose2::rotate's bits exactly: the
+// results at every thread count and before and after it must not move by a last bit.
+TEST(Pose2, PoseApplierIsBitForBitApplyAndRotate) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-20.0, 20.0), a(-4.0, 4.0);
+  for (int k = 0; k < 1000; ++k) {
+    const Pose2 T(u(rng), u(rng), a(rng));
+    const Vec2 p(u(rng), u(rng));
+    const PoseApplier apply(T);
+    EXPECT_EQ(apply(p), T.apply(p));
+    EXPECT_EQ(apply.rotate(p), T.rotate(p));
+  }
+}
+
 }  // namespace
 }  // namespace selfloc
