@@ -45,6 +45,7 @@ void MatcherOptions::validate() const {
   final_test.validate();
   refine.validate();
   point_refinement.validate();
+  prior_free_polish.validate();
   if (refine_top < 1) throw InvalidArgument("refine_top must be >= 1");
   if (prefilter_segments > 0 && prefilter_keep < 1)
     throw InvalidArgument("prefilter_keep must be >= 1 when screening");
@@ -304,8 +305,9 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   const bool point_score =
       points && !prior && (options_.point_score_weight > 0 || options_.point_conflict_weight > 0);
   const PointRefineOptions& po = options_.point_refinement;
-  const double cell = std::max({po.max_distance_start, options_.point_inlier_distance,
-                                options_.point_score_distance});
+  const double cell =
+      std::max({po.max_distance_start, prior ? 0.0 : options_.prior_free_polish.max_distance_start,
+                options_.point_inlier_distance, options_.point_score_distance});
   std::optional<PointSet> pa, pb;
   const bool end_points =
       points && !prior && options_.segment_ends && options_.segment_end_point_weight > 0;
@@ -463,10 +465,10 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     };
     Pose2 T = result.T_1_2;
     if (best_measure > 0) {
-      const PointRefineResult pr = refineOnPoints(a, b, T, po);
-      if (pr.ok && inPrior(pr.T_1_2) &&
-          near(pr.T_1_2, T, options_.point_refine_max_shift, options_.point_refine_max_shift / 10))
-        T = pr.T_1_2;
+      const PointRefineResult pr = refineOnPoints(a, b, T, prior ? po : options_.prior_free_polish);
+      const double shift =
+          prior ? options_.point_refine_max_shift : options_.prior_free_polish_max_shift;
+      if (pr.ok && inPrior(pr.T_1_2) && near(pr.T_1_2, T, shift, shift / 10)) T = pr.T_1_2;
     }
     if (prior) {
       const PointRefineResult pp = refineOnPoints(a, b, prior->T_1_2, po);

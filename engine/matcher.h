@@ -67,6 +67,33 @@ struct MatcherOptions {
   bool point_refine = true;
   PointRefineOptions point_refinement;
   double point_refine_max_shift = 0.3;
+  // Without a prior the polish runs with `prior_free_polish` instead (its normal_neighbour_distance
+  // aside: the points are built with point_refinement's) and may move the winner by up to
+  // `prior_free_polish_max_shift` (metres, and radians / 10). The segments leave a corridor's
+  // position along its walls a few decimetres off, and the least-squares polish slid along them to
+  // where the door frames and clutter agree less (orebro (210, 211) and (211, 212): started at the
+  // reference it ends 0.21 and 0.26 m off, 106 -> 93 and 123 -> 102 returns within 5 cm). A Huber
+  // kernel keeps the returns only one scan saw from pulling it, and gates held until the step stops
+  // let the clutter pull it the rest of the way. P1 prior none, correct % intel aces csail
+  // freiburg-101 orebro fhw (2026-12-12, one thread): 80.5 83.6 87.1 92.4 83.6 90.1 with
+  // point_refinement and 0.3 m; 80.6 84.5 87.1 92.4 84.9 90.1 with these (median 1.12-1.67 ms a pair,
+  // no more than before: the stages stop early). Huber scale 0.05 / 0.065 / 0.1 / 0.12: 80.8 84.5
+  // 87.1 92.4 84.5 90.1 / 80.8 84.7 87.1 92.4 84.5 90.1 / 80.6 84.3 87.1 92.4 84.9 90.1 / 80.6 84.5
+  // 87.1 92.4 84.9 90.1; no kernel: 80.4 83.8 87.1 92.4 84.5 89.5. With scale 0.05: the kernel alone
+  // (linear 0.4 -> 0.1 gate, 20 iterations, 0.3 m) 80.5 83.8 87.1 92.4 84.1 90.1; stages 0.5 / 0.25
+  // / 0.1 at 0.3 / 0.4 / 0.5 m: 80.6 83.8 87.1 92.4 83.6 90.1 / 80.6 84.1 87.1 92.4 84.5 90.1 / 80.6
+  // 84.3 86.8 92.4 84.5 89.9. Also with these on the point vote's refinements: 80.7 84.1 87.1 92.4
+  // 84.9 90.1.
+  PointRefineOptions prior_free_polish = [] {
+    PointRefineOptions o;
+    o.iterations = 60;
+    o.max_distance_start = 0.6;
+    o.max_distance_mid = 0.3;
+    o.max_distance_end = 0.1;
+    o.huber_scale = 0.08;
+    return o;
+  }();
+  double prior_free_polish_max_shift = 0.4;
   // With a prior, the prior polished on the points competes with the segment winner; the one with
   // more points of M2 within this distance (metres) of a point of M1 wins.
   double point_inlier_distance = 0.05;

@@ -12,6 +12,11 @@ void PointRefineOptions::validate() const {
   if (iterations < 0) throw InvalidArgument("point refinement iterations must be >= 0");
   if (!(max_distance_start > 0 && max_distance_end > 0))
     throw InvalidArgument("point refinement gates must be > 0");
+  if (!(max_distance_mid >= 0) || !(huber_scale >= 0) || !(stage_converged >= 0))
+    throw InvalidArgument("point refinement mid gate, Huber scale and stage step must be >= 0");
+  // The points' grid is sized for the first gate.
+  if (max_distance_mid > max_distance_start)
+    throw InvalidArgument("point refinement mid gate must not exceed the first");
 }
 
 // The grid's cells are half the largest gate: a look-up at that gate visits at most 5 x 5 of them
@@ -99,9 +104,17 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
   PointRefineResult result{T0, 0, false};
   if (a.size() < 10 || b.size() < 10 || options.iterations == 0) return result;
   Pose2 T = T0;
+  const bool staged = options.max_distance_mid > 0;
+  const int stage = (options.iterations + 2) / 3;  // iterations per stage when staged
   for (int it = 0; it < options.iterations; ++it) {
     const double f = options.iterations > 1 ? static_cast<double>(it) / (options.iterations - 1) : 1.0;
-    const double gate = options.max_distance_start + f * (options.max_distance_end - options.max_distance_start);
+    const double gate =
+        !staged ? options.max_distance_start + f * (options.max_distance_end - options.max_distance_start)
+        : it < stage     ? options.max_distance_start
+        : it < 2 * stage ? options.max_distance_mid
+                         : options.max_distance_end;
+    const double c = options.huber_scale;
+    auto weight = [c](double r) { return c > 0 && std::abs(r) > c ? c / std::abs(r) : 1.0; };
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     std::size_t used = 0;
@@ -125,14 +138,16 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
         // gave less (85.3, 85.9, 83.9 on the first three).
         const Vec2 d = q - a.points()[k];
         const Eigen::Vector3d Jx(1, 0, perp.x()), Jy(0, 1, perp.y());
-        H += Jx * Jx.transpose() + Jy * Jy.transpose();
-        g += Jx * d.x() + Jy * d.y();
+        const double w = weight(d.norm());
+        H += w * (Jx * Jx.transpose() + Jy * Jy.transpose());
+        g += w * (Jx * d.x() + Jy * d.y());
         continue;
       }
       const double r = n.dot(q - a.points()[k]);
       const Eigen::Vector3d J(n.x(), n.y(), n.dot(perp));
-      H += J * J.transpose();
-      g += J * r;
+      const double w = weight(r);
+      H += w * (J * J.transpose());
+      g += w * (J * r);
     }
     result.correspondences = used;
     // Conditioning in common units: the rotation column scaled by the points' RMS lever arm, so that a
@@ -143,6 +158,11 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
     if (used < 10 || eig.eigenvalues()(0) < 1e-3 * std::max(1.0, eig.eigenvalues()(2))) return result;
     const Eigen::Vector3d delta = -H.ldlt().solve(g);
     T = Pose2(delta(0), delta(1), delta(2)) * T;
+    if (staged && std::hypot(delta(0), delta(1)) < options.stage_converged &&
+        std::abs(delta(2)) < options.stage_converged / 10) {
+      if (it >= 2 * stage) break;
+      it = it < stage ? stage - 1 : 2 * stage - 1;  // on to the next stage
+    }
   }
   result.T_1_2 = T;
   result.ok = true;

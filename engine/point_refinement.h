@@ -17,6 +17,18 @@ struct PointRefineOptions {
   // iterations: wide enough to pull in a pose a few decimetres off, tight at the end.
   double max_distance_start = 0.4;
   double max_distance_end = 0.1;
+  // > 0: the gate is not shrunk linearly but held at max_distance_start, then this, then
+  // max_distance_end, for a third of the iterations each; a stage ends early once a step moves less
+  // than `stage_converged` metres (and a tenth of that in radians). Along a corridor only a few
+  // clutter returns pin the position and the pose moves towards them over many steps, which a gate
+  // shrinking under it cuts short: from the segment pose of aces (264, 268), 0.19 m off with the
+  // linear 0.4 -> 0.1 m gate over 20 iterations, 0.02 m with 0.5 / 0.25 / 0.1 m held 30 each.
+  double max_distance_mid = 0.0;
+  double stage_converged = 1e-4;
+  // > 0: Huber weights on the residuals, quadratic up to this (metres) and linear beyond. Least
+  // squares lets the returns a wide gate pairs with the wrong wall or clutter (up to the gate away)
+  // outweigh the few that fix the position along a corridor, and slide the pose along it.
+  double huber_scale = 0.0;
   // A point's normal comes from its neighbours in scan order when they lie within this (metres).
   double normal_neighbour_distance = 0.25;
   void validate() const;

@@ -356,6 +356,9 @@ TEST(Matcher, PointVoteRunsForAmbiguousWinners) {
   o.threads = 1;
   EXPECT_LT(poseError(truth, Matcher(o).match(m1, m2).T_1_2).trans, 0.03);
   o.point_vote_ambiguity = 0;
+  // The winner without the vote is 0.40 m from the truth, just within the prior-free polish's
+  // reach, which would find the truth from there: held to the segment polish's 0.3 m it cannot.
+  o.prior_free_polish_max_shift = o.point_refine_max_shift;
   EXPECT_GT(poseError(truth, Matcher(o).match(m1, m2).T_1_2).trans, 0.15);
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/matcher.h"
 #include "test_maps.h"
 
 namespace selfloc {
@@ -59,6 +60,45 @@ TEST(PointRefinement, IsolatedPointsPullTheCorridorPositionToTheTruth) {
   ASSERT_TRUE(r.ok);
   EXPECT_LT(poseError(truth, r.T_1_2).trans, 0.5 * poseError(truth, start).trans);
   EXPECT_LT(poseError(truth, r.T_1_2).rot, degToRad(0.5));
+}
+
+// The same corridor, and scan 2 also sees two table legs 0.3 m before the first two posts that scan
+// 1 does not. Least squares pairs the legs with the posts and slides the pose along the walls from
+// the truth, losing returns that agreed there (orebro's (210, 211) and (211, 212) in P1); the
+// prior-free polish (Huber kernel, gates held until the step stops moving) stays.
+TEST(PointRefinement, PriorFreePolishKeepsACorridorPositionThatClutterOfOneScanSlides) {
+  std::vector<Segment> scene = {{{-20, 0}, {20, 0}}, {{20, 2}, {-20, 2}}};
+  for (double x : {1.5, 2.3, 3.3, 4.6}) scene.push_back({{x + 0.02, 0.4}, {x - 0.02, 0.4}});
+  std::vector<Segment> scene2 = scene;
+  for (double x : {1.2, 2.0}) scene2.push_back({{x + 0.02, 0.4}, {x - 0.02, 0.4}});
+  const MatcherOptions mo;
+  const double cell = mo.prior_free_polish.max_distance_start;
+  const PointSet a(testing::castFreeSpace(scene, Pose2(0, 1, 0)), 0.25, cell);
+  const PointSet b(testing::castFreeSpace(scene2, Pose2(1, 1, 0)), 0.25, cell);
+  const Pose2 truth(1, 0, 0);
+  const std::size_t at_truth = pointInliers(a, b, truth, 0.05);
+
+  const PointRefineResult least_squares = refineOnPoints(a, b, truth);
+  ASSERT_TRUE(least_squares.ok);
+  EXPECT_GT(poseError(truth, least_squares.T_1_2).trans, 0.15);
+  EXPECT_LT(pointInliers(a, b, least_squares.T_1_2, 0.05), at_truth);
+
+  const PointRefineResult r = refineOnPoints(a, b, truth, mo.prior_free_polish);
+  ASSERT_TRUE(r.ok);
+  EXPECT_LT(poseError(truth, r.T_1_2).trans, 0.03);
+  EXPECT_LT(poseError(truth, r.T_1_2).rot, degToRad(0.5));
+  EXPECT_GE(pointInliers(a, b, r.T_1_2, 0.05), at_truth);
+}
+
+TEST(PointRefinement, RejectsBadStageAndKernelOptions) {
+  PointRefineOptions o;
+  o.huber_scale = -0.1;
+  EXPECT_THROW(o.validate(), InvalidArgument);
+  o = {};
+  o.max_distance_mid = -0.3;
+  EXPECT_THROW(o.validate(), InvalidArgument);
+  o.max_distance_mid = o.max_distance_start + 0.1;
+  EXPECT_THROW(o.validate(), InvalidArgument);
 }
 
 TEST(PointRefinement, TooFewPointsKeepTheStart) {
