@@ -52,6 +52,7 @@ void MatcherOptions::validate() const {
     throw InvalidArgument("refine_min_eigen_ratio must be in [0, 1)");
   if (!(point_score_weight >= 0)) throw InvalidArgument("point_score_weight must be >= 0");
   if (!(point_score_distance > 0)) throw InvalidArgument("point_score_distance must be > 0");
+  if (!(point_score_gate >= 0)) throw InvalidArgument("point_score_gate must be >= 0");
   if (!(point_conflict_weight >= 0)) throw InvalidArgument("point_conflict_weight must be >= 0");
   if (point_conflict_stride < 1) throw InvalidArgument("point_conflict_stride must be >= 1");
   if (!(segment_end_point_weight >= 0))
@@ -305,7 +306,7 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
       points && !prior && (options_.point_score_weight > 0 || options_.point_conflict_weight > 0);
   const PointRefineOptions& po = options_.point_refinement;
   const double cell = std::max({po.max_distance_start, options_.point_inlier_distance,
-                                options_.point_score_distance});
+                                options_.point_score_distance, options_.point_score_gate});
   std::optional<PointSet> pa, pb;
   const bool end_points =
       points && !prior && options_.segment_ends && options_.segment_end_point_weight > 0;
@@ -378,8 +379,11 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
                           options_.free_space_step);
     double score = m - options_.free_space_weight * conflict;
     if (point_score) {
-      score += options_.point_score_weight *
-               static_cast<double>(pointInliers(*pa, *pb, T, options_.point_score_distance));
+      const std::size_t agree =
+          options_.point_score_gate > 0
+              ? surfaceInliers(*pa, *pb, T, options_.point_score_gate, options_.point_score_distance)
+              : pointInliers(*pa, *pb, T, options_.point_score_distance);
+      score += options_.point_score_weight * static_cast<double>(agree);
       const double margin = options_.free_space_margin;
       score -= options_.point_conflict_weight *
                static_cast<double>(pointConflict(m1.free_space, conflict2, T, margin) +

@@ -103,13 +103,31 @@ struct MatcherOptions {
   std::size_t prefilter_keep = 64;
   // - The refinement drops the directions the matches do not constrain (refinement.h).
   double refine_min_eigen_ratio = 0.001;
-  // - The refined candidates gain `point_score_weight` metres per return of M2 within
-  //   `point_score_distance` (metres) of a return of M1, and lose `point_conflict_weight` metres per
-  //   return of either scan (every `point_conflict_stride`-th ray) moved deeper than
-  //   `free_space_margin` into the other's free space (when both maps carry their returns): along a
-  //   corridor the segments match equally well at every shift, the clutter they drop does not.
+  // - The refined candidates gain `point_score_weight` metres per return of M2 that agrees with M1,
+  //   and lose `point_conflict_weight` metres per return of either scan (every
+  //   `point_conflict_stride`-th ray) moved deeper than `free_space_margin` into the other's free
+  //   space (when both maps carry their returns): along a corridor the segments match equally well
+  //   at every shift, the clutter they drop does not.
   double point_score_weight = 0.05;
   double point_score_distance = 0.1;
+  //   A return agrees when it lies within point_score_distance of the surface M1 saw there
+  //   (surfaceInliers: the line through M1's nearest return within `point_score_gate` metres, seen
+  //   from the same side); 0: when a return of M1 lies within point_score_distance, either side.
+  //   Walls sampled more sparsely than twice point_score_distance agree best, by returns of M1,
+  //   where M2's samples fall on M1's: in a corridor often at no shift along it (aces 316-317 and
+  //   318-319: the refined truth 1.1 m from the winner had 123 and 140 such returns, the winner 147
+  //   and 148). P1 prior none, correct % intel aces csail freiburg-101 orebro fhw, without the
+  //   truncated refinement step on singular matches (refinement.h): 80.5 83.6 87.1 92.4 83.6 90.1 at
+  //   0; 81.2 84.7 87.6 92.8 84.1 90.3 at 0.3; on the line but either side: 80.9 84.3 87.3 92.4 83.6
+  //   90.1 (gate 0.2: 80.8 83.8 87.1 92.4 83.6 90.1; within 0.05 of the line: 80.5 82.0 87.8 92.1
+  //   83.6 90.3); at 0.4: 81.3 84.7 87.6 92.8 84.1 90.1; within 0.15: 81.0 84.5 87.1 92.8 84.1 89.9;
+  //   M2's normal also within 37 degrees of M1's: 81.1 84.7 88.3 92.8 84.1 90.6. With that step:
+  //   80.6 83.4 87.1 92.4 83.6 90.1 at 0, 81.3 85.2 87.6 92.8 84.1 90.3 at 0.3; the side from M1's
+  //   line (both sensors on the same side of it) instead of the view directions: 81.0 85.0 87.6 92.4
+  //   83.6 90.3, both tests: 81.2 85.0 87.6 92.8 84.1 90.3; the same count also ranking the segment
+  //   ends: 81.3 85.0 87.6 92.8 84.1 90.3, the point-vote peaks: 81.2 85.0 87.6 92.8 84.5 90.3 (one
+  //   thread, median 1.2-2.0 ms a pair either way).
+  double point_score_gate = 0.3;
   double point_conflict_weight = 0.2;
   std::size_t point_conflict_stride = 4;
   // - A correlative search on the returns (candidates.h, pointVoteCandidates) for the rotations most

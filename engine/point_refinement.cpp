@@ -16,7 +16,8 @@ void PointRefineOptions::validate() const {
 
 // The grid's cells are half the largest gate: a look-up at that gate visits at most 5 x 5 of them
 // (1 m square at 0.4 m) rather than 3 x 3 cells of the gate (1.2 m), and one at a quarter of it 2 x 2.
-PointSet::PointSet(const FreeSpace& f, double neighbour, double cell) : cell_(cell / 2) {
+PointSet::PointSet(const FreeSpace& f, double neighbour, double cell)
+    : sensor_(f.sensor.translation()), cell_(cell / 2) {
   if (!(cell > 0)) throw InvalidArgument("PointSet cell must be > 0");
   const std::size_t m = f.range.size();
   std::vector<Vec2> raw(m);
@@ -153,6 +154,26 @@ std::size_t pointInliers(const PointSet& a, const PointSet& b, const Pose2& T, d
   std::size_t n = 0;
   const PoseApplier apply(T);
   for (const Vec2& q : b.points()) n += a.nearest(apply(q), distance) >= 0;
+  return n;
+}
+
+std::size_t surfaceInliers(const PointSet& a, const PointSet& b, const Pose2& T, double gate,
+                           double distance) {
+  std::size_t n = 0;
+  const PoseApplier apply(T);
+  const Vec2 sensor_b = apply(b.sensor());
+  for (const Vec2& p : b.points()) {
+    const Vec2 q = apply(p);
+    // Most returns of a fair candidate have a point within `distance`, which is then also the
+    // nearest within the gate: the narrow look-up visits a quarter of the cells or fewer.
+    long k = distance < gate ? a.nearest(q, distance) : -1;
+    if (k < 0) k = a.nearest(q, gate);
+    if (k < 0) continue;
+    const Vec2& pa = a.points()[k];
+    if ((sensor_b - q).dot(a.sensor() - pa) <= 0) continue;
+    const Vec2& normal = a.normal(k);
+    n += normal.isZero() ? (q - pa).norm() < distance : std::abs(normal.dot(q - pa)) < distance;
+  }
   return n;
 }
 

@@ -31,12 +31,14 @@ class PointSet {
   std::size_t size() const { return p_.size(); }
   const std::vector<Vec2>& points() const { return p_; }
   const Vec2& normal(std::size_t k) const { return n_[k]; }  // zero when undefined
+  const Vec2& sensor() const { return sensor_; }  // the sensor's position, in the same frame
   // Index of the nearest point within `gate` (gate <= the constructor's cell), or -1; ties go to
   // the lower index.
   long nearest(const Vec2& q, double gate) const;
 
  private:
   std::vector<Vec2> p_, n_;
+  Vec2 sensor_ = Vec2::Zero();
   double cell_;  // of the grid: half the constructor's cell
   double x0_ = 0, y0_ = 0;
   long nx_ = 0, ny_ = 0;
@@ -59,5 +61,16 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
 
 // How many points of `b`, moved by T_1_2, have a point of `a` within `distance` (<= a's cell).
 std::size_t pointInliers(const PointSet& a, const PointSet& b, const Pose2& T_1_2, double distance);
+
+// How many points of `b`, moved by T_1_2, lie on the surface `a` saw there: the nearest point of `a`
+// within `gate` (<= a's cell) was seen from the same side (the directions from the two points back
+// to their sensors make an acute angle), and the moved point is within `distance` of the line
+// through it (of the point itself where it has none). pointInliers asks for a point of `a` within
+// `distance`: where a wall's returns lie more than twice that apart (yet close enough to have
+// lines), it counts best the moves that lay b's samples on a's, in a corridor often the one that
+// puts b's sensor where a's was, since both sample their walls alike from where they stand. And a
+// wall seen from its other side is not the same surface.
+std::size_t surfaceInliers(const PointSet& a, const PointSet& b, const Pose2& T_1_2, double gate,
+                           double distance);
 
 }  // namespace selfloc

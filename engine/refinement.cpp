@@ -52,10 +52,20 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
     }
     result.pairs = pairs;
     result.iterations = it + 1;
-    // Three parameters need constraints in two independent directions plus rotation: check the
-    // normal matrix is well conditioned before trusting the step.
+    // The plain step needs constraints in two independent directions plus rotation: check the
+    // normal matrix is well conditioned before trusting it. The truncated step (min_eigen_ratio)
+    // only needs a match: it leaves the directions the matches do not fix where they were, so a
+    // corridor candidate whose walls are all parallel is still turned and moved across them (kept
+    // as it came, it scored a degree off against the truth refined; P1 prior none, correct % intel
+    // aces csail freiburg-101 orebro fhw, with the matcher's surface score: 81.2 84.7 87.6 92.8 84.1
+    // 90.3 with the full-rank test, 81.3 85.2 87.6 92.8 84.1 90.3 without it, at one pair or at two;
+    // with its former point score: 80.5 83.6 87.1 92.4 83.6 90.1 and 80.6 83.4 87.1 92.4 83.6 90.1).
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(H);
-    if (pairs < 2 || eig.eigenvalues()(0) < 1e-6 * std::max(1.0, eig.eigenvalues()(2))) {
+    const bool degenerate =
+        options.min_eigen_ratio > 0
+            ? pairs == 0
+            : pairs < 2 || eig.eigenvalues()(0) < 1e-6 * std::max(1.0, eig.eigenvalues()(2));
+    if (degenerate) {
       if (it == 0) return result;  // degenerate from the start: keep T0
       break;
     }

@@ -18,7 +18,8 @@ struct RefineOptions {
   // the few degrees by which real walls are not parallel turn that near-null direction into steps of
   // metres: 0.001 keeps a candidate where its corners or ends put it (P1 without prior, with the
   // segment-end candidates: intel 72.6 -> 74.5%, aces 74.0 -> 75.9%; 0.01 and 0.1 gave less).
-  // 0: the plain step (only a singular matrix stops the refinement).
+  // 0: the plain step (only a singular matrix stops the refinement). Above 0 a refinement stops
+  // only when no segment matches.
   double min_eigen_ratio = 0.0;
   void validate() const;
 };
@@ -27,7 +28,8 @@ struct RefineResult {
   Pose2 T_1_2;
   int iterations = 0;
   std::size_t pairs = 0;  // matched segment pairs in the last iteration
-  bool ok = false;        // false when the pairs did not constrain all three parameters
+  bool ok = false;        // false when the pairs did not constrain all three parameters (with
+                          // min_eigen_ratio: when nothing matched)
 };
 
 // Minimises the squared distances of the overlapping parts of M2's moved segments to the lines of

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "test_maps.h"
 
 namespace selfloc {
@@ -59,6 +61,35 @@ TEST(PointRefinement, IsolatedPointsPullTheCorridorPositionToTheTruth) {
   ASSERT_TRUE(r.ok);
   EXPECT_LT(poseError(truth, r.T_1_2).trans, 0.5 * poseError(truth, start).trans);
   EXPECT_LT(poseError(truth, r.T_1_2).rot, degToRad(0.5));
+}
+
+// Two scans 0.4 m apart along a wall: at the truth every return of the second lies on the wall the
+// first saw, but only those that fall within the distance of one of its returns agree by points
+// (the first's returns lie up to 0.2 m apart there, several times the distance).
+TEST(SurfaceInliers, CountReturnsOnTheLineNotJustNearAReturn) {
+  const std::vector<Segment> wall = {{{0.5, -1}, {5, -1}}};
+  const PointSet a(testing::castFreeSpace(wall, Pose2(0, 0, 0)), 0.25, 0.4);
+  const PointSet b(testing::castFreeSpace(wall, Pose2(0.4, 0, 0)), 0.25, 0.4);
+  const Pose2 truth(0.4, 0, 0);
+  EXPECT_EQ(surfaceInliers(a, b, truth, 0.3, 0.03), b.size());
+  EXPECT_LT(pointInliers(a, b, truth, 0.03), b.size() - 5);
+  // Off the wall by more than the distance, nothing agrees.
+  EXPECT_EQ(surfaceInliers(a, b, Pose2(0, 0.05, 0) * truth, 0.3, 0.03), 0u);
+}
+
+// A thin wall seen from both sides: its two faces coincide, but a return of one scan does not
+// confirm the other's (the doors of two rooms back to back, the two sides of a partition).
+TEST(SurfaceInliers, AWallSeenFromItsOtherSideDoesNotAgree) {
+  const std::vector<Segment> wall = {{{-0.8, 0}, {0.8, 0}}};
+  const Pose2 below(0, -1, std::numbers::pi / 2), above(0, 1, -std::numbers::pi / 2),
+      also_below(0.3, -1.2, std::numbers::pi / 2 + 0.1);
+  const PointSet a(testing::castFreeSpace(wall, below), 0.25, 0.4);
+  const PointSet b(testing::castFreeSpace(wall, above), 0.25, 0.4);
+  const PointSet c(testing::castFreeSpace(wall, also_below), 0.25, 0.4);
+  ASSERT_GT(b.size(), 100u);
+  EXPECT_EQ(pointInliers(a, b, relativePose(below, above), 0.1), b.size());
+  EXPECT_EQ(surfaceInliers(a, b, relativePose(below, above), 0.3, 0.1), 0u);
+  EXPECT_EQ(surfaceInliers(a, c, relativePose(below, also_below), 0.3, 0.1), c.size());
 }
 
 TEST(PointRefinement, TooFewPointsKeepTheStart) {

@@ -56,6 +56,31 @@ TEST(Refinement, PlainStepFollowsTheJog) {
   EXPECT_NEAR(e.y, 0.0, 1e-3);
 }
 
+TEST(Refinement, TruncatedStepStraightensACandidateBetweenParallelWalls) {
+  // Two exactly parallel walls fix the heading and the offset across them, nothing along them: a
+  // singular normal matrix. The plain step cannot be taken (the start comes back, ok = false); the
+  // truncated one still turns and moves the candidate onto the walls and leaves it where it was along
+  // them (a candidate from a segment end, a degree off, was otherwise scored as it came).
+  const std::vector<Segment> m1 = {{{0, 0}, {12, 0}}, {{12, 2}, {0, 2}}};
+  const Pose2 truth(1.0, 0.0, 0.0);
+  std::vector<Segment> m2;
+  for (const Segment& s : m1) m2.push_back(s.transformed(truth.inverse()));
+  const SegmentIndex index(m1, 0.25);
+  EvaluationScratch scratch;
+  const Pose2 start = truth * Pose2(0.2, 0.05, degToRad(1.0));
+  const RefineResult plain = refineTransform(index, m2, start, {}, scratch);
+  EXPECT_FALSE(plain.ok);
+  EXPECT_EQ(plain.T_1_2.theta, start.theta);
+  RefineOptions o;
+  o.min_eigen_ratio = 0.001;
+  const RefineResult r = refineTransform(index, m2, start, o, scratch);
+  ASSERT_TRUE(r.ok);
+  EXPECT_NEAR(r.T_1_2.y, 0.0, 1e-6);                 // across: onto the walls
+  EXPECT_NEAR(r.T_1_2.theta, 0.0, 1e-7);             // heading: along them
+  EXPECT_NEAR(r.T_1_2.x, start.x, 0.2);              // along: about where it started ...
+  EXPECT_GT(std::abs(r.T_1_2.x - truth.x), 0.05);    // ... not at the truth, which nothing fixes
+}
+
 TEST(Refinement, TruncatedStepConvergesWhereEverythingIsConstrained) {
   // A room's walls in every direction: truncation drops nothing.
   const std::vector<Segment> room = {{{0, 0}, {6, 0}}, {{6, 0}, {6, 4}}, {{6, 4}, {0, 4}},
