@@ -154,6 +154,7 @@ struct MatcherOptions {
   //   83.6 90.3, both tests: 81.2 85.0 87.6 92.8 84.1 90.3; the same count also ranking the segment
   //   ends: 81.3 85.0 87.6 92.8 84.1 90.3, the point-vote peaks: 81.2 85.0 87.6 92.8 84.5 90.3 (one
   //   thread, median 1.2-2.0 ms a pair either way).
+  //   With the prior-free polish (prior_free_polish above) as well: 81.5 86.1 87.3 92.8 85.3 90.3.
   double point_score_gate = 0.3;
   double point_conflict_weight = 0.2;
   std::size_t point_conflict_stride = 4;

@@ -38,15 +38,16 @@ TEST_P(P1Floors, CorrectRateAboveFloor) {
   const PairsReport r = runPairs(log, o);
   const auto& s = r.summary;
   RecordProperty("correct_rate", std::to_string(s.correct_rate));
-  EXPECT_GT(s.pairs, 400u);
+  EXPECT_GT(s.pairs, 200u);
   EXPECT_GE(s.correct_rate, f.min_correct_rate) << f.dataset << " prior " << r.prior;
   EXPECT_LE(s.median_trans_err_correct_m, f.max_median_trans_err_m);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Radish, P1Floors,
-    ::testing::Values(Floor{"intel", PriorKind::None, 0.79, 0.05},   // measured 80.5%
-                      Floor{"aces", PriorKind::None, 0.82, 0.05},    // measured 83.6%
+    ::testing::Values(Floor{"intel", PriorKind::None, 0.80, 0.05},   // measured 81.5%
+                      Floor{"aces", PriorKind::None, 0.85, 0.05},    // measured 86.1%
+                      Floor{"orebro", PriorKind::None, 0.84, 0.05},  // measured 85.3%
                       Floor{"intel", PriorKind::Noisy, 0.83, 0.05},  // measured 85.3%
                       Floor{"aces", PriorKind::Noisy, 0.86, 0.05}),  // measured 88.8%
     [](const auto& info) {
