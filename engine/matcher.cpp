@@ -133,6 +133,80 @@ bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
   return std::hypot(a.x - b.x, a.y - b.y) < dt && std::abs(wrapAngle(a.theta - b.theta)) < dr;
 }
 
+// The starts the point vote proposes for a weak or ambiguous winner (MatcherOptions::point_vote):
+// the peaks of a correlative search on the returns of M2 (a subsample) against those of M1 (`a`),
+// at the rotations most wall length agrees on and at the winner's heading, best first, at most
+// `point_vote_refine` of them; `peaks_found` counts every peak.
+std::vector<Pose2> pointVoteStarts(const MatcherOptions& o, const PartialMap& m1,
+                                   const PartialMap& m2, const PointSet& a, double cell,
+                                   double winner_heading, std::size_t& peaks_found) {
+  const std::size_t stride = o.point_vote_stride;
+  const PointSet sub =
+      sampledPoints(m2.free_space, stride, o.point_refinement.normal_neighbour_distance, cell);
+  std::vector<double> rotations =
+      rotationHypotheses(m1.segments, m2.segments, o.segment_end_min_length,
+                         o.segment_end_max_segments, o.point_vote_bin, o.point_vote_rotations);
+  // The winner's heading too: in a corridor the segments fix the rotation and leave the position
+  // along it free, so a weak winner's rotation is often right when its translation is not.
+  // P1 prior none, correct % intel aces csail freiburg-101 orebro fhw: 80.6 83.1 86.4 92.1 83.6 89.9
+  // without it, 80.4 83.4 86.8 92.1 83.6 90.1 with it.
+  addRotation(rotations, winner_heading, o.point_vote_bin);
+  std::vector<Candidate> peaks;
+  std::vector<double> votes;
+  pointVoteCandidates(a.points(), sub.points(), rotations, o.point_vote_search, peaks, votes);
+  // The correlation sees only agreement: a shift that lays a long wall along a long wall gathers
+  // many votes even where it puts other returns into space the other scan saw empty. The peaks
+  // are ranked by the point part of the refined score instead, on the voting subsample.
+  std::vector<std::pair<double, std::size_t>> ranked;  // (-score, peak): ascending = best first
+  const SensorReturns returns1 = sensorReturns(m1.free_space, stride);
+  const SensorReturns returns2 = sensorReturns(m2.free_space, stride);
+  for (std::size_t k = 0; k < peaks.size(); ++k) {
+    const Pose2& T = peaks[k].T_1_2;
+    const double margin = o.free_space_margin;
+    const double agree = static_cast<double>(stride * pointInliers(a, sub, T, o.point_score_distance));
+    const double contradict =
+        static_cast<double>(pointConflict(m1.free_space, returns2, T, margin) +
+                            pointConflict(m2.free_space, returns1, T.inverse(), margin));
+    ranked.push_back({-(o.point_score_weight * agree - o.point_conflict_weight * contradict), k});
+  }
+  std::sort(ranked.begin(), ranked.end());
+  // Refined on the returns: the segments of such a pair are what misled the corner candidates,
+  // and on them a peak a decimetre off slides along its walls (P1 prior none, correct % intel aces
+  // orebro, window 5 m: 77.9 80.9 81.5 refined on the segments, 79.6 82.0 82.8 on the returns). Not
+  // deduplicated against the corner and segment-end starts: a start a few decimetres from a peak
+  // may have refined into another basin.
+  std::vector<Pose2> starts;
+  for (std::size_t k = 0; k < std::min(ranked.size(), o.point_vote_refine); ++k)
+    starts.push_back(peaks[ranked[k].second].T_1_2);
+  peaks_found = peaks.size();
+  return starts;
+}
+
+// The winner polished on the returns (MatcherOptions::point_refine): kept only within the polish's
+// reach of the segment pose (`matched`: there is one) and the prior's gate; with a prior, the prior
+// polished competes, by the returns that agree.
+Pose2 polishOnPoints(const MatcherOptions& o, const PointSet& a, const PointSet& b,
+                     const Pose2& winner, bool matched, const std::optional<Prior>& prior) {
+  auto inPrior = [&](const Pose2& T) {
+    return !prior || near(T, prior->T_1_2, prior->max_translation, prior->max_rotation);
+  };
+  Pose2 T = winner;
+  if (matched) {
+    const PointRefineResult pr =
+        refineOnPoints(a, b, T, prior ? o.point_refinement : o.prior_free_polish);
+    const double shift = prior ? o.point_refine_max_shift : o.prior_free_polish_max_shift;
+    if (pr.ok && inPrior(pr.T_1_2) && near(pr.T_1_2, T, shift, shift / 10)) T = pr.T_1_2;
+  }
+  if (prior) {
+    const PointRefineResult pp = refineOnPoints(a, b, prior->T_1_2, o.point_refinement);
+    if (pp.ok && inPrior(pp.T_1_2) &&
+        pointInliers(a, b, pp.T_1_2, o.point_inlier_distance) >
+            pointInliers(a, b, T, o.point_inlier_distance))
+      T = pp.T_1_2;
+  }
+  return T;
+}
+
 }  // namespace
 
 std::vector<ScoredCandidate> evaluateSerial(const SegmentIndex& index, const std::vector<Segment>& m2,
@@ -419,69 +493,15 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
   if (point_score && options_.point_vote &&
       (best_score < options_.point_vote_below * perfect ||
        runnerUp() > best_score - options_.point_vote_ambiguity * perfect)) {
-    const std::size_t stride = options_.point_vote_stride;
-    const PointSet sub = sampledPoints(m2.free_space, stride, po.normal_neighbour_distance, cell);
-    std::vector<double> rotations =
-        rotationHypotheses(s1, s2, options_.segment_end_min_length, options_.segment_end_max_segments,
-                           options_.point_vote_bin, options_.point_vote_rotations);
-    // The winner's heading too: in a corridor the segments fix the rotation and leave the position
-    // along it free, so a weak winner's rotation is often right when its translation is not.
-    // P1 prior none, correct % intel aces csail freiburg-101 orebro fhw: 80.6 83.1 86.4 92.1 83.6 89.9
-    // without it, 80.4 83.4 86.8 92.1 83.6 90.1 with it.
-    addRotation(rotations, result.T_1_2.theta, options_.point_vote_bin);
-    std::vector<Candidate> peaks;
-    std::vector<double> votes;
-    pointVoteCandidates(pa->points(), sub.points(), rotations, options_.point_vote_search, peaks,
-                        votes);
-    // The correlation sees only agreement: a shift that lays a long wall along a long wall gathers
-    // many votes even where it puts other returns into space the other scan saw empty. The peaks
-    // are ranked by the point part of the refined score instead, on the voting subsample.
-    std::vector<std::pair<double, std::size_t>> ranked;  // (-score, peak): ascending = best first
-    const SensorReturns returns1 = sensorReturns(m1.free_space, stride);
-    const SensorReturns returns2 = sensorReturns(m2.free_space, stride);
-    for (std::size_t k = 0; k < peaks.size(); ++k) {
-      const Pose2& T = peaks[k].T_1_2;
-      const double margin = options_.free_space_margin;
-      const double agree =
-          static_cast<double>(stride * pointInliers(*pa, sub, T, options_.point_score_distance));
-      const double contradict =
-          static_cast<double>(pointConflict(m1.free_space, returns2, T, margin) +
-                              pointConflict(m2.free_space, returns1, T.inverse(), margin));
-      ranked.push_back(
-          {-(options_.point_score_weight * agree - options_.point_conflict_weight * contradict), k});
-    }
-    std::sort(ranked.begin(), ranked.end());
-    // Refined on the returns: the segments of such a pair are what misled the corner candidates,
-    // and on them a peak a decimetre off slides along its walls (P1 prior none, correct % intel aces
-    // orebro, window 5 m: 77.9 80.9 81.5 refined on the segments, 79.6 82.0 82.8 on the returns). Not
-    // deduplicated against the corner and segment-end starts: a start a few decimetres from a peak
-    // may have refined into another basin.
-    for (std::size_t k = 0; k < std::min(ranked.size(), options_.point_vote_refine); ++k)
-      consider(peaks[ranked[k].second].T_1_2, true);
-    result.candidates_generated += peaks.size();
+    std::size_t peaks = 0;
+    for (const Pose2& T : pointVoteStarts(options_, m1, m2, *pa, cell, result.T_1_2.theta, peaks))
+      consider(T, true);
+    result.candidates_generated += peaks;
   }
   // Without a segment match, T_1_2 is still the prior (or identity): with a prior, the points alone
   // may find the pose, so the polish runs whenever there is something to start from.
   if (options_.point_refine && (best_measure > 0 || prior) && points) {
-    const PointSet& a = *pa;
-    const PointSet& b = *pb;
-    auto inPrior = [&](const Pose2& T) {
-      return !prior || near(T, prior->T_1_2, prior->max_translation, prior->max_rotation);
-    };
-    Pose2 T = result.T_1_2;
-    if (best_measure > 0) {
-      const PointRefineResult pr = refineOnPoints(a, b, T, prior ? po : options_.prior_free_polish);
-      const double shift =
-          prior ? options_.point_refine_max_shift : options_.prior_free_polish_max_shift;
-      if (pr.ok && inPrior(pr.T_1_2) && near(pr.T_1_2, T, shift, shift / 10)) T = pr.T_1_2;
-    }
-    if (prior) {
-      const PointRefineResult pp = refineOnPoints(a, b, prior->T_1_2, po);
-      if (pp.ok && inPrior(pp.T_1_2) &&
-          pointInliers(a, b, pp.T_1_2, options_.point_inlier_distance) >
-              pointInliers(a, b, T, options_.point_inlier_distance))
-        T = pp.T_1_2;
-    }
+    const Pose2 T = polishOnPoints(options_, *pa, *pb, result.T_1_2, best_measure > 0, prior);
     if (T.x != result.T_1_2.x || T.y != result.T_1_2.y || T.theta != result.T_1_2.theta) {
       result.T_1_2 = T;
       best_measure = measureTransform(index, s2, T, options_.final_test, scratch);
