@@ -14,6 +14,7 @@
 #include "robot/integration_outputs.h"
 #include "robot/trajectory.h"
 #include "sensors/sim/laser_sim.h"
+#include "shared_logs.h"
 
 namespace selfloc {
 namespace {
@@ -122,9 +123,7 @@ TEST(IntegrateRestarts, GridAroundEachDistinctContender) {
 // around them finds the one at the truth, which scores better. Without loop closure, so the
 // sequential step itself is checked.
 TEST(IntegrateRestarts, OrebroLowOverlapStepLandsAtTheTruth) {
-  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/orebro-corrected.log.gz";
-  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
-  const laser::CarmenLog log = laser::readCarmenLog(path);
+  REQUIRE_SHARED_LOG(log, "orebro");
   IntegrateOptions o;
   o.loop_closure = false;
   const IntegrationResult r = integrateLog(log, o);
@@ -140,9 +139,7 @@ TEST(IntegrateRestarts, OrebroLowOverlapStepLandsAtTheTruth) {
 // loop (LoopClosureOptions::marginal_min_point_inliers) the closed estimate predicts, and it joins
 // the graph in the second round.
 TEST(IntegrateMarginalLoops, OrebroClosingLoopJoinsTheGraph) {
-  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/orebro-corrected.log.gz";
-  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
-  const laser::CarmenLog log = laser::readCarmenLog(path);
+  REQUIRE_SHARED_LOG(log, "orebro");
   const IntegrationResult r = integrateLog(log, IntegrateOptions{});
   const auto closing = std::find_if(r.loop_edges.begin(), r.loop_edges.end(),
                                     [](const CovarianceEdge& e) { return e.from <= 3 && e.to >= 228; });
@@ -158,9 +155,7 @@ TEST(IntegrateMarginalLoops, OrebroClosingLoopJoinsTheGraph) {
 // agreeing: the weak match, refined after the prior (weak_match_margin), holds many more. Without
 // loop closure, so the sequential steps themselves are checked.
 TEST(IntegrateWeakMatches, CsailLowMeasureStepsKeepTheirHeading) {
-  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/csail-corrected.log.gz";
-  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
-  const laser::CarmenLog log = laser::readCarmenLog(path);
+  REQUIRE_SHARED_LOG(log, "csail");
   IntegrateOptions o;
   o.loop_closure = false;
   const IntegrationResult r = integrateLog(log, o);
@@ -186,9 +181,7 @@ TEST_P(IntegrateReal, ErrorsAndMapWithinFloors) {
   const RealFloor f = GetParam();
   std::string name = f.dataset;  // test names cannot hold '-'
   std::replace(name.begin(), name.end(), '_', '-');
-  const std::string path = std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
-  if (!fs::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
-  const laser::CarmenLog log = laser::readCarmenLog(path);
+  REQUIRE_SHARED_LOG(log, name);
   const IntegrationResult r = integrateLog(log, IntegrateOptions{});
   const IntegrationReport rep = reportOf(log, r, true, true);
   EXPECT_LT(rep.errors->ate_rmse_m, f.max_ate_m);

@@ -3,23 +3,11 @@
 // pipeline is deterministic) cannot.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
 #include "robot/pairs_protocol.h"
+#include "shared_logs.h"
 
 namespace selfloc {
 namespace {
-
-std::string datasetPath(const std::string& name) {
-  return std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
-}
-
-// Reads a shared log or skips the test, saying why (CI always has them).
-#define REQUIRE_LOG(var, name)                                                                   \
-  const std::string var##_path = datasetPath(name);                                              \
-  if (!std::filesystem::exists(var##_path))                                                      \
-    GTEST_SKIP() << var##_path << " is absent: the real-data tests need ../shared/datasets";     \
-  const laser::CarmenLog var = laser::readCarmenLog(var##_path)
 
 struct Floor {
   const char* dataset;
@@ -32,7 +20,7 @@ class P1Floors : public ::testing::TestWithParam<Floor> {};
 
 TEST_P(P1Floors, CorrectRateAboveFloor) {
   const Floor f = GetParam();
-  REQUIRE_LOG(log, f.dataset);
+  REQUIRE_SHARED_LOG(log, f.dataset);
   PairsOptions o;
   o.prior = f.prior;
   const PairsReport r = runPairs(log, o);
@@ -56,7 +44,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 // Every parallel result equals the serial one, on real data too.
 TEST(P1Threads, TwoThreadsGiveTheSerialEstimates) {
-  REQUIRE_LOG(log, "aces");
+  REQUIRE_SHARED_LOG(log, "aces");
   PairsOptions o;
   o.limit = 150;
   o.threads = 1;

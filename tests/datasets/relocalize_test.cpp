@@ -3,16 +3,11 @@
 // pipeline is deterministic, so only a regression can cross them.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
 #include "robot/relocalize_protocol.h"
+#include "shared_logs.h"
 
 namespace selfloc {
 namespace {
-
-std::string datasetPath(const std::string& name) {
-  return std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
-}
 
 struct Floor {
   const char* dataset;
@@ -24,9 +19,7 @@ class P2Floors : public ::testing::TestWithParam<Floor> {};
 
 TEST_P(P2Floors, CorrectRateAboveFloor) {
   const Floor f = GetParam();
-  const std::string path = datasetPath(f.dataset);
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent: the real-data tests need ../shared/datasets";
-  const laser::CarmenLog log = laser::readCarmenLog(path);
+  REQUIRE_SHARED_LOG(log, f.dataset);
   RelocalizeOptions o;
   o.scans_per_query = f.scans_per_query;
   const RelocalizeReport r = runRelocalize(log, o);
@@ -63,9 +56,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 // Every parallel result equals the serial one, on real data too.
 TEST(P2Threads, TwoThreadsGiveTheSerialEstimates) {
-  const std::string path = datasetPath("aces");
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
-  const laser::CarmenLog log = laser::readCarmenLog(path);
+  REQUIRE_SHARED_LOG(log, "aces");
   RelocalizeOptions o;
   o.limit = 20;
   o.threads = 1;
