@@ -12,6 +12,7 @@
 #include "engine/matcher.h"
 #include "robot/atomic_file.h"
 #include "robot/cli_args.h"
+#include "robot/cli/command_group.h"
 #include "robot/integration_outputs.h"
 #include "robot/json_writer.h"
 #include "robot/map_io.h"
@@ -483,6 +484,11 @@ const Command kCommands[] = {
     {&kEvaluateSpec, runEvaluate},
 };
 
+// Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
+const cli::CommandGroup kGroups[] = {
+    {nullptr, nullptr, nullptr},  // placeholder: a zero-length array is not C++
+};
+
 void printUsage(std::FILE* f) {
   std::fprintf(f,
                "selfloc: self-localization of mobile robots by map matching (Gini et al.)\n\n"
@@ -492,6 +498,8 @@ void printUsage(std::FILE* f) {
     std::string first = c.spec->summary.substr(0, c.spec->summary.find('\n'));
     std::fprintf(f, "  %-10s %s\n", c.spec->name.c_str(), first.c_str());
   }
+  for (const auto& g : kGroups)
+    if (g.name) std::fprintf(f, "  %-10s %s\n", g.name, g.summary);
 }
 
 }  // namespace
@@ -513,6 +521,18 @@ int main(int argc, char** argv) {
         return 0;
       }
       return c.run(args);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "selfloc: error: %s\n", e.what());
+      return 1;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "selfloc: error: unexpected: %s\n", e.what());
+      return 1;
+    }
+  }
+  for (const auto& g : kGroups) {
+    if (!g.name || std::strcmp(g.name, argv[1]) != 0) continue;
+    try {
+      return g.run(argc - 1, argv + 1);
     } catch (const Error& e) {
       std::fprintf(stderr, "selfloc: error: %s\n", e.what());
       return 1;

@@ -8,6 +8,12 @@ PACKAGES=(
   libeigen3-dev libtbb-dev libflann-dev zlib1g-dev
   libpcl-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev
+  libopencv-dev opencv-doc
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
+  cyclonedds-dev cyclonedds-tools
+  pybind11-dev python3-dev python3-numpy python3-matplotlib python3-grpcio python3-protobuf python3-pytest
+  clang
 )
 
 missing=()
