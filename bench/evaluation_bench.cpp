@@ -42,11 +42,11 @@
 #include <vector>
 
 #include "bench_log.h"
-#include "robot/pairs_protocol.h"
-#include "engine/candidates.h"
-#include "engine/corner.h"
-#include "engine/evaluation.h"
-#include "engine/matcher.h"
+#include "robot/protocols/pairs_protocol.h"
+#include "engine/matching/candidates.h"
+#include "engine/matching/corner.h"
+#include "engine/matching/evaluation.h"
+#include "engine/matching/matcher.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 

@@ -24,8 +24,8 @@
 #include <tbb/task_arena.h>
 
 #include "bench_log.h"
-#include "engine/voting_localizer.h"
-#include "robot/relocalize_protocol.h"
+#include "engine/localization/voting_localizer.h"
+#include "robot/protocols/relocalize_protocol.h"
 
 namespace {
 

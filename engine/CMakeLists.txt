@@ -1,22 +1,28 @@
-# selfloc::engine: sensor-independent geometry, candidates, scoring, matching, pose graphs.
+# selfloc::engine: sensor-independent geometry, grids, matching, localization, mapping. The folders
+# follow the paper: geometry/ (poses, segments, partial maps, free space), grid/ (section 2.3: vote
+# grid, occupancy, vectorization), points/ (returns: point map and its Gauss-Newton), matching/
+# (section 4: corners, candidates, evaluation, refinement, the matcher), localization/ (section 2.4),
+# mapping/ (segment map, pose graph, batch integration and loop closure).
 # Eigen + oneTBB; Ceres (pose_graph_covariance.cpp only, PRIVATE).
 add_library(selfloc_engine
-  corner.cpp
-  free_space.cpp
-  likelihood_field.cpp
-  candidates.cpp
-  evaluation.cpp
-  matcher.cpp
-  point_refinement.cpp
-  point_map.cpp
-  pose_graph.cpp
-  pose_graph_covariance.cpp
-  refinement.cpp
-  segment_map.cpp
-  vote_grid.cpp
-  occupancy_grid.cpp
-  vectorize.cpp
-  voting_localizer.cpp
+  geometry/free_space.cpp
+  grid/likelihood_field.cpp
+  grid/occupancy_grid.cpp
+  grid/vectorize.cpp
+  grid/vote_grid.cpp
+  points/point_map.cpp
+  points/point_refinement.cpp
+  matching/candidates.cpp
+  matching/corner.cpp
+  matching/evaluation.cpp
+  matching/matcher.cpp
+  matching/refinement.cpp
+  localization/voting_localizer.cpp
+  mapping/integrator.cpp
+  mapping/loop_closure.cpp
+  mapping/pose_graph.cpp
+  mapping/pose_graph_covariance.cpp
+  mapping/segment_map.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

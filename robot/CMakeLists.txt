@@ -1,29 +1,31 @@
 # selfloc::robot: protocols, reports and the `selfloc` command. May include sensors/ and engine/.
+# cli/ (the `selfloc` command and its argument parsing), io/ (file formats), protocols/ (P1-P3 and the
+# CARMEN adapter of batch integration).
 add_library(selfloc_robot
-  atomic_file.cpp
-  cli_args.cpp
-  format.cpp
-  json_writer.cpp
-  svg.cpp
-  map_io.cpp
-  integration.cpp
-  loop_closure.cpp
-  integration_outputs.cpp
-  odometry.cpp
-  pairs_protocol.cpp
-  segment_map_io.cpp
-  progress.cpp
-  relocalize_protocol.cpp
-  trajectory.cpp
+  cli/cli_args.cpp
+  cli/progress.cpp
+  config/configuration.cpp
+  io/atomic_file.cpp
+  io/format.cpp
+  io/json_writer.cpp
+  io/map_io.cpp
+  io/segment_map_io.cpp
+  io/svg.cpp
+  io/trajectory.cpp
+  protocols/integrate_log.cpp
+  protocols/integration_outputs.cpp
+  protocols/pairs_protocol.cpp
+  protocols/relocalize_protocol.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
-target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)
+find_package(yaml-cpp REQUIRED)
+target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB yaml-cpp)
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)
 endif()
 
 if(NOT SELFLOC_UNIT_TESTS_ONLY)
-  add_executable(selfloc selfloc_main.cpp)
+  add_executable(selfloc cli/selfloc_main.cpp)
   target_link_libraries(selfloc PRIVATE selfloc::robot)
 endif()

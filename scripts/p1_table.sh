@@ -21,7 +21,7 @@ DATASETS=${DATASETS:-"intel aces csail freiburg-101 orebro fhw"}
 PRIORS=${PRIORS:-"none noisy"}
 SELFLOC=${SELFLOC:-build/bin/selfloc}
 OUT_DIR=${OUT_DIR:-out/p1}
-DATA_DIR=../shared/datasets
+DATA_DIR=${SELFLOC_DATASETS:-../shared/datasets}
 
 if [[ ! -x "$SELFLOC" ]]; then
   echo "p1_table.sh: error: $SELFLOC is missing or not executable (build it first: bash scripts/build.sh)" >&2

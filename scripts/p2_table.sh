@@ -16,7 +16,7 @@ echo
 echo "- date: $(date -u '+%Y-%m-%d %H:%M UTC'); machine: $(grep -m1 '^model name' /proc/cpuinfo | sed 's/^[^:]*: *//'), nproc $(nproc); --threads $THREADS; map $MAP"
 echo
 for name in $DATASETS; do
-  log=../shared/datasets/$name-corrected.log.gz
+  log=${SELFLOC_DATASETS:-../shared/datasets}/$name-corrected.log.gz
   [[ -f "$log" ]] || { echo "p2_table.sh: error: dataset not found: $log" >&2; exit 1; }
   for s in 1 3; do
     "$SELFLOC" relocalize "$log" --scans "$s" --map "$MAP" --threads "$THREADS" --json "out/p2/$name-$MAP-$s.json" >&2

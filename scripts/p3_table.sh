@@ -13,7 +13,7 @@ echo
 echo "- date: $(date -u '+%Y-%m-%d %H:%M UTC'); machine: $(grep -m1 '^model name' /proc/cpuinfo | sed 's/^[^:]*: *//'), nproc $(nproc); --threads 1"
 echo
 for name in $DATASETS; do
-  log=../shared/datasets/$name-corrected.log.gz
+  log=${SELFLOC_DATASETS:-../shared/datasets}/$name-corrected.log.gz
   [[ -f "$log" ]] || { echo "p3_table.sh: error: dataset not found: $log" >&2; exit 1; }
   "$SELFLOC" integrate "$log" --out "out/p3/$name" >&2
   "$SELFLOC" integrate "$log" --out "out/p3/$name-open" --no-loop-closure >&2

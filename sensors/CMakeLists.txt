@@ -3,6 +3,7 @@ add_library(selfloc_sensors
   laser/scan.cpp
   laser/carmen_log.cpp
   laser/segment_extraction.cpp
+  laser/odometry.cpp
   sim/floor_plan.cpp
   sim/laser_sim.cpp
 )

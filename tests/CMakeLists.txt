@@ -9,6 +9,7 @@ function(selfloc_test_executable name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
+    SELFLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SELFLOC_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     SELFLOC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     SELFLOC_DATASETS_DIR="${SELFLOC_DATASETS}"

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/pose2.h"
+#include "engine/geometry/pose2.h"
 #include "sensors/laser/scan.h"
 
 namespace selfloc::laser {

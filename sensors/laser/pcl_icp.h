@@ -3,7 +3,7 @@
 // Its own target and translation unit: PCL's headers are slow to compile.
 #include <vector>
 
-#include "engine/pose2.h"
+#include "engine/geometry/pose2.h"
 
 namespace selfloc::laser {
 

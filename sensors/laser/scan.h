@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "engine/pose2.h"
+#include "engine/geometry/pose2.h"
 
 namespace selfloc::laser {
 

@@ -13,8 +13,8 @@
 #include <cstddef>
 #include <vector>
 
-#include "engine/partial_map.h"
-#include "engine/segment.h"
+#include "engine/geometry/partial_map.h"
+#include "engine/geometry/segment.h"
 #include "sensors/laser/scan.h"
 
 namespace selfloc::laser {

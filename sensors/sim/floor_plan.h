@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/segment.h"
+#include "engine/geometry/segment.h"
 
 namespace selfloc::sim {
 

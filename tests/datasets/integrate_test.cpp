@@ -10,9 +10,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "robot/integration.h"
-#include "robot/integration_outputs.h"
-#include "robot/trajectory.h"
+#include "robot/protocols/integrate_log.h"
+#include "robot/protocols/integration_outputs.h"
+#include "robot/io/trajectory.h"
 #include "sensors/sim/laser_sim.h"
 #include "shared_logs.h"
 

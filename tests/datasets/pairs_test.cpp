@@ -3,7 +3,7 @@
 // pipeline is deterministic) cannot.
 #include <gtest/gtest.h>
 
-#include "robot/pairs_protocol.h"
+#include "robot/protocols/pairs_protocol.h"
 #include "shared_logs.h"
 
 namespace selfloc {

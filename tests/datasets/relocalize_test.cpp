@@ -3,7 +3,7 @@
 // pipeline is deterministic, so only a regression can cross them.
 #include <gtest/gtest.h>
 
-#include "robot/relocalize_protocol.h"
+#include "robot/protocols/relocalize_protocol.h"
 #include "shared_logs.h"
 
 namespace selfloc {

@@ -1,8 +1,10 @@
 #pragma once
-// The real Radish logs in ../shared/datasets (SELFLOC_DATASETS_DIR), for the dataset tests. A test
-// whose log is absent is skipped, saying why; CI always has them.
+// The real Radish logs for the dataset tests: the folder named by the environment variable
+// SELFLOC_DATASETS, else the one CMake was given (SELFLOC_DATASETS_DIR, default ../shared/datasets). A
+// test whose log is absent is skipped, saying where it looked; CI always has them.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -10,9 +12,12 @@
 
 namespace selfloc::testing {
 
-inline std::string sharedLogPath(const std::string& name) {
-  return std::string(SELFLOC_DATASETS_DIR) + "/" + name + "-corrected.log.gz";
+inline std::string datasetsDir() {
+  const char* env = std::getenv("SELFLOC_DATASETS");
+  return env && *env ? std::string(env) : std::string(SELFLOC_DATASETS_DIR);
 }
+
+inline std::string sharedLogPath(const std::string& name) { return datasetsDir() + "/" + name + "-corrected.log.gz"; }
 
 }  // namespace selfloc::testing
 

@@ -1,8 +1,8 @@
-#include "engine/corner.h"
+#include "engine/matching/corner.h"
 
 #include <gtest/gtest.h>
 
-#include "engine/candidates.h"
+#include "engine/matching/candidates.h"
 #include "test_maps.h"
 
 namespace selfloc {

@@ -1,11 +1,11 @@
-#include "engine/evaluation.h"
+#include "engine/matching/evaluation.h"
 
 #include <gtest/gtest.h>
 
 #include <random>
 
-#include "engine/free_space.h"
-#include "engine/refinement.h"
+#include "engine/geometry/free_space.h"
+#include "engine/matching/refinement.h"
 #include "test_maps.h"
 
 namespace selfloc {

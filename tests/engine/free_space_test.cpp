@@ -1,4 +1,4 @@
-#include "engine/free_space.h"
+#include "engine/geometry/free_space.h"
 
 #include <gtest/gtest.h>
 

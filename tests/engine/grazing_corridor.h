@@ -8,9 +8,9 @@
 #include <random>
 #include <vector>
 
-#include "engine/pose2.h"
-#include "engine/segment.h"
-#include "engine/vote_grid.h"
+#include "engine/geometry/pose2.h"
+#include "engine/geometry/segment.h"
+#include "engine/grid/vote_grid.h"
 
 namespace selfloc::testing {
 

@@ -1,4 +1,4 @@
-#include "engine/matcher.h"
+#include "engine/matching/matcher.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "engine/point_map.h"
+#include "engine/points/point_map.h"
 
 #include <gtest/gtest.h>
 

@@ -1,10 +1,10 @@
-#include "engine/point_refinement.h"
+#include "engine/points/point_refinement.h"
 
 #include <gtest/gtest.h>
 
 #include <numbers>
 
-#include "engine/matcher.h"
+#include "engine/matching/matcher.h"
 #include "test_maps.h"
 
 namespace selfloc {

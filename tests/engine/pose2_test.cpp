@@ -1,4 +1,4 @@
-#include "engine/pose2.h"
+#include "engine/geometry/pose2.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "engine/pose_graph_covariance.h"
+#include "engine/mapping/pose_graph_covariance.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "engine/pose_graph.h"
+#include "engine/mapping/pose_graph.h"
 
 #include <gtest/gtest.h>
 

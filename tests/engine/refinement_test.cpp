@@ -1,4 +1,4 @@
-#include "engine/refinement.h"
+#include "engine/matching/refinement.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/point_refinement.h"
+#include "engine/points/point_refinement.h"
 
 #include "engine/error.h"
 

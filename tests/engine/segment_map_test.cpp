@@ -1,4 +1,4 @@
-#include "engine/segment_map.h"
+#include "engine/mapping/segment_map.h"
 
 #include <gtest/gtest.h>
 

@@ -7,8 +7,8 @@
 #include <numbers>
 #include <vector>
 
-#include "engine/partial_map.h"
-#include "engine/segment.h"
+#include "engine/geometry/partial_map.h"
+#include "engine/geometry/segment.h"
 
 namespace selfloc::testing {
 

@@ -1,4 +1,4 @@
-#include "engine/vectorize.h"
+#include "engine/grid/vectorize.h"
 
 #include <gtest/gtest.h>
 
@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "engine/error.h"
-#include "engine/occupancy_grid.h"
-#include "engine/vote_grid.h"
+#include "engine/grid/occupancy_grid.h"
+#include "engine/grid/vote_grid.h"
 #include "grazing_corridor.h"
 
 namespace selfloc {

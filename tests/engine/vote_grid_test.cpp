@@ -1,4 +1,4 @@
-#include "engine/vote_grid.h"
+#include "engine/grid/vote_grid.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "engine/voting_localizer.h"
+#include "engine/localization/voting_localizer.h"
 
 #include <gtest/gtest.h>
 

@@ -4,7 +4,7 @@
 //
 // The checker and the python helper are also used by pairs_protocol_test.cpp and cli_test.cpp (same
 // executable); they declare the two functions below themselves.
-#include "robot/json_writer.h"
+#include "robot/io/json_writer.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

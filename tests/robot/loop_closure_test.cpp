@@ -1,4 +1,4 @@
-#include "robot/loop_closure.h"
+#include "engine/mapping/loop_closure.h"
 
 #include <gtest/gtest.h>
 

@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "engine/error.h"
-#include "engine/occupancy_grid.h"
-#include "engine/vote_grid.h"
-#include "robot/map_io.h"
+#include "engine/grid/occupancy_grid.h"
+#include "engine/grid/vote_grid.h"
+#include "robot/io/map_io.h"
 #include "temp_dir.h"
 
 namespace selfloc {

@@ -1,4 +1,4 @@
-#include "robot/map_io.h"
+#include "robot/io/map_io.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

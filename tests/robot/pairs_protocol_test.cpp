@@ -1,7 +1,7 @@
 // Protocol P1 (pairs-1m, ../shared/BENCHMARK.md): median, the pair rule, the noisy prior's draws, the
 // summary figures, the JSON report and a short run on data/office.log. Only behaviour is asserted, never
 // accuracy (the matcher is being tuned).
-#include "robot/pairs_protocol.h"
+#include "robot/protocols/pairs_protocol.h"
 
 #include <gtest/gtest.h>
 

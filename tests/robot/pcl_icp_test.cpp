@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "engine/pose2.h"
+#include "engine/geometry/pose2.h"
 
 #ifdef SELFLOC_HAVE_PCL_ICP
 #include "sensors/laser/pcl_icp.h"

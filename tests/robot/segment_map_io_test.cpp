@@ -1,4 +1,4 @@
-#include "robot/segment_map_io.h"
+#include "robot/io/segment_map_io.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "engine/error.h"
-#include "robot/integration_outputs.h"
+#include "robot/protocols/integration_outputs.h"
 #include "temp_dir.h"
 
 namespace selfloc {

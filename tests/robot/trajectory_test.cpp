@@ -1,7 +1,7 @@
 // Trajectories and their evaluation (protocol P3 of ../shared/BENCHMARK.md): TUM files, the SE(2)
 // alignment, ATE, RPE, association by stamp, the reference trajectory of a log, and `selfloc evaluate`.
 #include "temp_dir.h"
-#include "robot/trajectory.h"
+#include "robot/io/trajectory.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>

@@ -1,0 +1,386 @@
+#include "engine/mapping/loop_closure.h"
+
+#include <algorithm>
+#include <deque>
+#include <memory>
+#include <optional>
+
+#include "engine/error.h"
+#include "engine/mapping/segment_map.h"
+
+namespace selfloc {
+
+void LoopClosureOptions::validate() const {
+  if (stride < 1) throw InvalidArgument("loop stride must be >= 1");
+  if (min_gap < 1) throw InvalidArgument("loop min_gap must be >= 1");
+  if (!(radius >= 0 && gate_translation > 0 && gate_rotation_deg > 0))
+    throw InvalidArgument("loop radius and gates must be > 0");
+  if (relocalize_rebuild < 1) throw InvalidArgument("loop relocalize_rebuild must be >= 1");
+  if (!(min_point_inliers >= 0 && min_point_inliers <= 1 && max_free_conflict >= 0 && max_free_conflict <= 1 &&
+        marginal_min_point_inliers >= 0 && marginal_min_point_inliers <= 1 && marginal_max_free_conflict >= 0 &&
+        marginal_max_free_conflict <= 1))
+    throw InvalidArgument("loop verification fractions must be in [0, 1]");
+  if (!(point_sigma > 0 && min_sigma_translation > 0 && min_sigma_rotation > 0 &&
+        max_sigma_translation >= min_sigma_translation && max_sigma_rotation >= min_sigma_rotation))
+    throw InvalidArgument("loop covariance sigmas must be > 0 and max >= min");
+  if (!(sequential_sigma_translation > 0 && sequential_sigma_rotation > 0 && fallback_sigma_translation > 0 &&
+        fallback_sigma_rotation > 0 && loop_sigma_translation > 0 && loop_sigma_rotation > 0))
+    throw InvalidArgument("pose graph sigmas must be > 0");
+  if (!(alternative_cost_ratio >= 0 && alternative_cost_ratio <= 1 && alternative_cost_tie >= 0))
+    throw InvalidArgument("loop alternative_cost_ratio must be in [0, 1] and alternative_cost_tie >= 0");
+  localizer.validate();
+}
+
+namespace {
+
+Eigen::Matrix3d diagonal(double sigma_translation, double sigma_rotation) {
+  return Eigen::Vector3d(sigma_translation * sigma_translation, sigma_translation * sigma_translation,
+                         sigma_rotation * sigma_rotation)
+      .asDiagonal();
+}
+
+class LoopFinder {
+ public:
+  LoopFinder(const LoopClosureInput& in, const std::vector<Pose2>& poses, const Matcher& matcher,
+             const LoopClosureOptions& o, const PointMapOptions& pmo, const PointMatchOptions& pmatch, int threads,
+             bool estimate_closed)
+      : in_(in), poses_(poses), matcher_(matcher), o_(o), pmo_(pmo), pmatch_(pmatch), threads_(threads),
+        estimate_closed_(estimate_closed), n_(poses.size()), path_(n_, 0.0) {
+    for (std::size_t k = 1; k < n_; ++k)
+      path_[k] = path_[k - 1] + (poses_[k].translation() - poses_[k - 1].translation()).norm();
+  }
+
+  std::vector<CovarianceEdge> find(bool relocalize_too, std::size_t& tried, std::size_t& relocalized) {
+    std::vector<CovarianceEdge> loops;
+    for (std::size_t k = o_.min_gap; k < n_; k += o_.stride) {
+      const std::size_t before = loops.size();
+      near(k, loops, tried);
+      if (relocalize_too && loops.size() == before && o_.relocalize_stride > 0 && (k / o_.stride) % o_.relocalize_stride == 0)
+        relocalize(k, loops, tried, relocalized);
+    }
+    return loops;
+  }
+
+ private:
+  // The segments of scans first..last in the frame of scan `centre`, with that scan's free space.
+  PartialMap segmentsAround(std::size_t centre, std::size_t first, std::size_t last) const {
+    PartialMap m;
+    m.free_space = in_.maps[centre].free_space;
+    const Pose2 to_centre = poses_[centre].inverse();
+    for (std::size_t j = first; j <= last; ++j) {
+      const Pose2 T = to_centre * poses_[j];
+      for (const Segment& s : in_.maps[j].segments) m.segments.push_back(s.transformed(T));
+    }
+    return m;
+  }
+
+  struct Verified {
+    Pose2 T;
+    std::size_t inliers = 0;
+    Eigen::Matrix3d hessian;
+    bool marginal = false;  // passed only the marginal bounds (LoopClosureOptions::marginal_*)
+  };
+  // Refines T_jk (scan k in scan j's frame) on the returns around j; the refined pose when it passes
+  // the checks, or the marginal ones.
+  std::optional<Verified> verify(std::size_t j, std::size_t k, const Pose2& T0) const {
+    const std::size_t first = j >= o_.submap_half ? j - o_.submap_half : 0;
+    const std::size_t last = std::min(n_ - 1, j + o_.submap_half);
+    const Pose2 to_j = poses_[j].inverse();
+    const PointMatchResult pm = matchScanToMap(pointsAround(j, first, last), in_.points[k], T0, pmatch_);
+    if (!pm.ok || pm.inlier_fraction < std::min(o_.min_point_inliers, o_.marginal_min_point_inliers)) return std::nullopt;
+    const PoseError shift = poseError(T0, pm.T_map_scan);
+    if (shift.trans > o_.max_refine_shift || shift.rot > o_.max_refine_shift / 10) return std::nullopt;
+    // Returns in space the older scans saw empty: an aliased corridor matches its walls, but the new
+    // scan then sees through where an old one saw a wall, or the other way round.
+    std::size_t conflict = 0;
+    std::vector<Pose2> to_scan;
+    for (std::size_t i = first; i <= last; ++i) to_scan.push_back((to_j * poses_[i]).inverse() * pm.T_map_scan);
+    for (const Vec2& p : in_.points[k].points) {
+      bool inside = false;
+      for (std::size_t i = first; i <= last && !inside; ++i)
+        inside = in_.maps[i].free_space.contains(to_scan[i - first].apply(p), o_.free_margin);
+      conflict += inside;
+    }
+    const double conflict_fraction =
+        static_cast<double>(conflict) / static_cast<double>(std::max<std::size_t>(1, in_.points[k].size()));
+    const LoopEvidence evidence = judgeLoopEvidence(pm.inlier_fraction, conflict_fraction, o_);
+    if (evidence == LoopEvidence::rejected) return std::nullopt;
+    return Verified{pm.T_map_scan, pm.inliers, pm.hessian, evidence == LoopEvidence::marginal};
+  }
+
+  bool admissible(std::size_t j, std::size_t k, const Verified& v) const {
+    return admitLoop(v.marginal ? LoopEvidence::marginal : LoopEvidence::confident, estimate_closed_,
+                     poseError(poses_[j].inverse() * poses_[k], v.T), o_);
+  }
+
+  // The returns of scans first..last in the frame of scan j, built once for the loop ends that look
+  // at the same older scan (most do, a few scans in a row).
+  const PointMap& pointsAround(std::size_t j, std::size_t first, std::size_t last) const {
+    for (const auto& [centre, map] : cache_)
+      if (centre == j) return *map;
+    const Pose2 to_j = poses_[j].inverse();
+    std::vector<ScanPoints> around;
+    for (std::size_t i = first; i <= last; ++i) around.push_back(in_.points[i].transformed(to_j * poses_[i]));
+    if (cache_.size() >= kCached) cache_.pop_front();
+    cache_.emplace_back(j, std::make_unique<PointMap>(around, pmo_));
+    return *cache_.back().second;
+  }
+
+  bool plausible(std::size_t j, std::size_t k, const Pose2& T_jk) const {
+    const PoseError c = poseError(poses_[j].inverse() * poses_[k], T_jk);
+    return c.trans <= o_.max_correction + o_.drift_per_metre * (path_[k] - path_[j]);
+  }
+
+  CovarianceEdge edge(std::size_t j, std::size_t k, const Verified& v) const {
+    CovarianceEdge e;
+    e.from = j, e.to = k, e.T_from_to = v.T, e.loop = true;
+    e.covariance = o_.covariance_from_points
+                       ? registrationCovariance(v.hessian, v.T, o_.point_sigma, o_.min_sigma_translation,
+                                                o_.min_sigma_rotation, o_.max_sigma_translation, o_.max_sigma_rotation)
+                       : diagonal(o_.loop_sigma_translation, o_.loop_sigma_rotation);
+    return e;
+  }
+
+  void near(std::size_t k, std::vector<CovarianceEdge>& loops, std::size_t& tried) const {
+    // The nearest older scans, at least min_gap apart from each other too.
+    std::vector<std::pair<double, std::size_t>> close;
+    for (std::size_t j = 0; j + o_.min_gap <= k; ++j) {
+      const double d = (poses_[j].translation() - poses_[k].translation()).norm();
+      if (d < o_.radius) close.emplace_back(d, j);
+    }
+    std::sort(close.begin(), close.end());
+    std::vector<std::size_t> chosen;
+    for (const auto& [d, j] : close) {
+      bool apart = true;
+      for (std::size_t c : chosen) apart = apart && (j > c ? j - c : c - j) >= o_.min_gap;
+      if (apart) chosen.push_back(j);
+      if (chosen.size() >= o_.candidates) break;
+    }
+    for (std::size_t j : chosen) {
+      ++tried;
+      Prior p;
+      p.T_1_2 = poses_[j].inverse() * poses_[k];
+      p.max_translation = o_.gate_translation;
+      p.max_rotation = degToRad(o_.gate_rotation_deg);
+      const PartialMap around = segmentsAround(j, j >= 2 ? j - 2 : 0, std::min(n_ - 1, j + 2));
+      const MatchResult m = matcher_.match(around, in_.maps[k], p);
+      // From the segment match and from the estimate itself; the one more returns agree with.
+      std::optional<Verified> best;
+      if (m.found) best = verify(j, k, m.T_1_2);
+      const PoseError apart = poseError(m.T_1_2, p.T_1_2);
+      if (!m.found || apart.trans > 0.01 || apart.rot > 0.002)
+        if (const auto from_estimate = verify(j, k, p.T_1_2);
+            from_estimate && (!best || (best->marginal && !from_estimate->marginal) ||
+                              (best->marginal == from_estimate->marginal && from_estimate->inliers > best->inliers)))
+          best = from_estimate;
+      if (best && admissible(j, k, *best) && plausible(j, k, best->T)) loops.push_back(edge(j, k, *best));
+    }
+  }
+
+  void relocalize(std::size_t k, std::vector<CovarianceEdge>& loops, std::size_t& tried, std::size_t& relocalized) {
+    if (k < o_.min_gap) return;
+    // The map holds the scans up to the last rebuild point at least min_gap before k.
+    const std::size_t end = (k - o_.min_gap) / o_.relocalize_rebuild * o_.relocalize_rebuild;
+    if (end < o_.relocalize_rebuild) return;
+    if (localizer_end_ != end) {  // 0 (never built) is below any end
+      localizer_.reset();
+      localizer_end_ = end;
+      std::vector<Segment> world;
+      for (std::size_t j = 0; j <= end; ++j)
+        for (const Segment& s : in_.maps[j].segments) world.push_back(s.transformed(poses_[j]));
+      LocalizerOptions lo = o_.localizer;
+      lo.threads = threads_;
+      try {
+        localizer_ = std::make_unique<VotingLocalizer>(mergeSegments(world), lo);
+      } catch (const InvalidArgument&) {
+        return;  // no corner yet in the older map: no localizer until the next rebuild
+      }
+    }
+    if (!localizer_) return;
+    const std::size_t first = k >= o_.relocalize_half ? k - o_.relocalize_half : 0;
+    const PartialMap partial = segmentsAround(k, first, std::min(n_ - 1, k + o_.relocalize_half));
+    if (partial.segments.empty()) return;
+    const LocalizationResult r = localizer_->localize(partial);
+    if (!r.found) return;
+    std::size_t best_j = 0;
+    double best_d = o_.relocalize_radius;
+    bool any = false;
+    for (std::size_t j = 0; j <= end; ++j) {
+      const double d = (poses_[j].translation() - r.pose.translation()).norm();
+      if (d < best_d) best_d = d, best_j = j, any = true;
+    }
+    if (!any) return;
+    ++tried;
+    ++relocalized;
+    const auto v = verify(best_j, k, poses_[best_j].inverse() * r.pose);
+    if (v && admissible(best_j, k, *v) && plausible(best_j, k, v->T)) loops.push_back(edge(best_j, k, *v));
+  }
+
+  const LoopClosureInput& in_;
+  const std::vector<Pose2>& poses_;
+  const Matcher& matcher_;
+  const LoopClosureOptions& o_;
+  const PointMapOptions& pmo_;
+  const PointMatchOptions& pmatch_;
+  int threads_;
+  bool estimate_closed_;  // by an earlier round's loops
+  std::size_t n_;
+  std::vector<double> path_;  // distance travelled up to each scan, on the estimate
+  std::unique_ptr<VotingLocalizer> localizer_;
+  static constexpr std::size_t kCached = 32;
+  mutable std::deque<std::pair<std::size_t, std::unique_ptr<PointMap>>> cache_;
+  std::size_t localizer_end_ = 0;
+};
+
+PoseGraphResult optimizeGraph(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
+                              const std::vector<Pose2>& poses, const PoseGraphOptions& po) {
+  std::vector<CovarianceEdge> edges = sequential;
+  edges.insert(edges.end(), loops.begin(), loops.end());
+  return optimizePoseGraph(poses, edges, po);
+}
+
+std::vector<Pose2> optimize(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
+                            const std::vector<Pose2>& poses, const PoseGraphOptions& po) {
+  return optimizeGraph(sequential, loops, poses, po).poses;
+}
+
+}  // namespace
+
+LoopEvidence judgeLoopEvidence(double inlier_fraction, double conflict_fraction, const LoopClosureOptions& o) {
+  if (inlier_fraction >= o.min_point_inliers && conflict_fraction <= o.max_free_conflict) return LoopEvidence::confident;
+  if (inlier_fraction >= o.marginal_min_point_inliers && conflict_fraction <= o.marginal_max_free_conflict)
+    return LoopEvidence::marginal;
+  return LoopEvidence::rejected;
+}
+
+bool admitLoop(LoopEvidence evidence, bool estimate_closed, const PoseError& disagreement, const LoopClosureOptions& o) {
+  switch (evidence) {
+    case LoopEvidence::confident:
+      return true;
+    case LoopEvidence::marginal:
+      // The estimate, closed by the confident loops of an earlier round, predicts the loop: it can
+      // refine the graph there but not pull it into another basin.
+      return estimate_closed && disagreement.trans < o.consistency_translation &&
+             disagreement.rot < degToRad(o.consistency_rotation_deg);
+    case LoopEvidence::rejected:
+      break;
+  }
+  return false;
+}
+
+std::size_t takeAlternatives(const std::vector<std::vector<StepAlternative>>& alternatives, const LoopClosureOptions& o,
+                             std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
+                             std::vector<Pose2>& poses, int threads) {
+  if (o.alternative_cost_ratio <= 0 || loops.empty()) return 0;
+  PoseGraphOptions po;
+  po.threads = threads;  // 0: all cores, as everywhere
+  // The loops' robust scale, as in the last passes of closeLoops: one wrong loop left in the graph
+  // then cannot buy a move alone.
+  po.loop_loss_scale = 3.0;
+  PoseGraphResult current = optimizeGraph(sequential, loops, poses, po);
+  const std::size_t steps = std::min(sequential.size() + 1, alternatives.size());
+  std::vector<bool> moved(steps, false);  // a step moves once: its alternatives were relative to the first placement
+  std::size_t taken = 0;
+  for (;;) {
+    struct Trial {
+      std::size_t k;
+      StepAlternative alternative;
+      PoseGraphResult result;
+    };
+    std::vector<Trial> trials;
+    for (std::size_t k = 1; k < steps; ++k) {
+      if (moved[k]) continue;
+      for (const StepAlternative& alternative : alternatives[k]) {
+        std::vector<CovarianceEdge> trial = sequential;
+        trial[k - 1].T_from_to = alternative.T;
+        // From the current estimate, and with the later poses carried along rigidly by the
+        // alternative: either can be the nearer basin.
+        PoseGraphResult r = optimizeGraph(trial, loops, current.poses, po);
+        std::vector<Pose2> carried = current.poses;
+        const Pose2 carry = (carried[k - 1] * alternative.T) * carried[k].inverse();
+        for (std::size_t i = k; i < carried.size(); ++i) carried[i] = carry * carried[i];
+        if (PoseGraphResult c = optimizeGraph(trial, loops, carried, po); c.final_cost < r.final_cost) r = std::move(c);
+        if (r.final_cost < o.alternative_cost_ratio * current.final_cost)
+          trials.push_back({k, alternative, std::move(r)});
+      }
+    }
+    if (trials.empty()) break;
+    std::optional<Trial> best;
+    double lowest = trials.front().result.final_cost;
+    for (const Trial& t : trials) lowest = std::min(lowest, t.result.final_cost);
+    // Among the ties the earliest step: an alias corrupts the submaps the steps after it are placed
+    // on, so they offer the same displacement as their alternative (orebro: step 17 aliased, 18 to 25
+    // each offer the same 2 m); only the first of them explains all the others.
+    for (Trial& t : trials)
+      if (t.result.final_cost <= lowest * (1 + o.alternative_cost_tie)) {
+        best = std::move(t);
+        break;
+      }
+    sequential[best->k - 1].T_from_to = best->alternative.T;
+    moved[best->k] = true;
+    current = std::move(best->result);
+    ++taken;
+  }
+  if (taken) poses = current.poses;
+  return taken;
+}
+
+LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> poses, const Matcher& matcher,
+                             const LoopClosureOptions& o, const PointMapOptions& pmo,
+                             const PointMatchOptions& pmatch, int threads) {
+  o.validate();
+  LoopClosureResult out;
+  const std::size_t n = poses.size();
+  out.poses = poses;
+  if (n < o.min_gap + 2) return out;
+  // The sequential edges, as integrated: a fallback is a guess and weighs less.
+  std::vector<CovarianceEdge> sequential;
+  for (std::size_t k = 1; k < n; ++k) {
+    CovarianceEdge e;
+    e.from = k - 1, e.to = k;
+    e.T_from_to = poses[k - 1].inverse() * poses[k];
+    if (in.fallback[k])
+      e.covariance = diagonal(o.fallback_sigma_translation, o.fallback_sigma_rotation);
+    else if (o.covariance_from_points && !in.step_hessian[k].isZero())
+      e.covariance = registrationCovariance(in.step_hessian[k], e.T_from_to, o.point_sigma, o.min_sigma_translation,
+                                            o.min_sigma_rotation, o.max_sigma_translation, o.max_sigma_rotation);
+    else
+      e.covariance = diagonal(o.sequential_sigma_translation, o.sequential_sigma_rotation);
+    sequential.push_back(e);
+  }
+  for (int round = 0; round < o.rounds; ++round) {
+    LoopFinder finder(in, poses, matcher, o, pmo, pmatch, threads, round > 0 && !out.loop_edges.empty());
+    // Relocalization finds the loops the drift hid; once they have pulled the estimate together, the
+    // later rounds find the rest near it.
+    std::vector<CovarianceEdge> loops = finder.find(round == 0, out.tried, out.relocalized);
+    // Optimize, then drop the loops the optimized graph disagrees with (wrong loops that looked
+    // right on their own: a corridor matched one door further), and optimize again without them.
+    PoseGraphOptions po;
+    po.threads = threads;  // 0: all cores, as everywhere
+    std::vector<Pose2> optimized = poses;
+    bool stable = false;
+    for (int pass = 0; pass < 4 && !loops.empty() && !stable; ++pass) {
+      // Graduated: a robust loss from the start would treat the large corrections a long loop
+      // needs as outliers; the first pass lets every loop pull, the consistency check then judges.
+      po.loop_loss_scale = pass == 0 ? 100.0 : 3.0;
+      optimized = optimize(sequential, loops, poses, po);
+      std::vector<CovarianceEdge> kept;
+      for (const CovarianceEdge& e : loops) {
+        const PoseError d = poseError(optimized[e.from].inverse() * optimized[e.to], e.T_from_to);
+        if (d.trans < o.consistency_translation && d.rot < degToRad(o.consistency_rotation_deg)) kept.push_back(e);
+      }
+      stable = kept.size() == loops.size();
+      loops = std::move(kept);
+    }
+    // The last pass dropped loops: the estimate must not keep their pull.
+    if (!stable && !loops.empty()) optimized = optimize(sequential, loops, poses, po);
+    if (loops.empty()) break;  // the previous round's estimate and loops stand
+    out.loop_edges = loops;
+    poses = optimized;
+  }
+  if (in.alternatives) out.alternatives_taken = takeAlternatives(*in.alternatives, o, sequential, out.loop_edges, poses, threads);
+  out.poses = poses;
+  return out;
+}
+
+}  // namespace selfloc

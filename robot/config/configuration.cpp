@@ -1,0 +1,206 @@
+#include "robot/config/configuration.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <type_traits>
+
+#include "engine/error.h"
+#include "robot/config/option_fields.h"
+
+namespace selfloc::config {
+namespace {
+
+std::size_t lineOf(const YAML::Node& n) { return static_cast<std::size_t>(n.Mark().line + 1); }
+
+// Reads the keys of one YAML map into one options struct; keys it does not know are errors.
+class Reader {
+ public:
+  Reader(const YAML::Node& node, const std::string& name, std::string prefix)
+      : node_(node), name_(name), prefix_(std::move(prefix)) {
+    if (node_ && !node_.IsNull() && !node_.IsMap())
+      throw ParseError(name_, lineOf(node_), (prefix_.empty() ? std::string("the file") : "'" + prefix_ + "'") +
+                                                 " must be a map of keys");
+  }
+
+  template <class T> void field(const char* key, T& value, const char* /*doc*/) {
+    const YAML::Node n = child(key);
+    if (!n) return;
+    const std::string where = prefix_ + key;
+    if (!n.IsScalar()) throw ParseError(name_, lineOf(n), "'" + where + "' must be a single value");
+    try {
+      value = scalar<T>(n, where);
+    } catch (const ParseError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw ParseError(name_, lineOf(n), "'" + where + "': " + e.what());
+    }
+  }
+
+  template <class T> void section(const char* key, T& value) {
+    const YAML::Node n = child(key);
+    if (!n) return;
+    Reader sub(n, name_, prefix_ + key + ".");
+    fields(sub, value);
+    sub.finish();
+  }
+
+  void finish() const {
+    if (!node_ || !node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (!seen_.count(key)) throw ParseError(name_, lineOf(kv.first), "unknown key '" + prefix_ + key + "'");
+    }
+  }
+
+  // The top level of the file: plain keys and sections, read by the caller.
+  YAML::Node child(const char* key) {
+    if (!node_ || !node_.IsMap()) return YAML::Node();
+    const YAML::Node& c = node_;  // const: operator[] must not insert
+    YAML::Node n = c[key];
+    if (n) seen_.insert(key);
+    return n;
+  }
+
+ private:
+  template <class T> T scalar(const YAML::Node& n, const std::string& where) const {
+    const std::string text = n.Scalar();
+    auto bad = [&](const std::string& what) { return ParseError(name_, lineOf(n), "'" + where + "' " + what + ", got '" + text + "'"); };
+    if constexpr (std::is_same_v<T, bool>) {
+      bool b;
+      if (!YAML::convert<bool>::decode(n, b)) throw bad("must be true or false");
+      return b;
+    } else if constexpr (std::is_same_v<T, double>) {
+      double d;
+      const auto r = std::from_chars(text.data(), text.data() + text.size(), d);
+      if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(d)) throw bad("must be a finite number");
+      return d;
+    } else if constexpr (std::is_integral_v<T>) {
+      long long v;
+      const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+      if (r.ec != std::errc() || r.ptr != text.data() + text.size()) throw bad("must be a whole number");
+      if (v < static_cast<long long>(std::numeric_limits<T>::min()) ||
+          static_cast<unsigned long long>(v) > static_cast<unsigned long long>(std::numeric_limits<T>::max()) ||
+          (std::is_unsigned_v<T> && v < 0))
+        throw bad("is out of range");
+      return static_cast<T>(v);
+    } else if constexpr (std::is_same_v<T, Method>) {
+      return Method::parse(text);
+    } else if constexpr (std::is_same_v<T, LocalizerDecision>) {
+      if (text == "likelihood") return LocalizerDecision::Likelihood;
+      if (text == "eq12") return LocalizerDecision::SegmentVote;
+      throw bad("must be likelihood or eq12");
+    } else {
+      static_assert(sizeof(T) == 0, "no reader for this field type");
+    }
+  }
+
+  YAML::Node node_;
+  const std::string& name_;
+  std::string prefix_;
+  std::set<std::string> seen_;
+};
+
+// The shortest text that reads back as the same double.
+std::string exact(double d) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, d);
+  std::string s(buf, r.ptr);
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";  // stays a float for a human reader
+  return s;
+}
+
+class Writer {
+ public:
+  explicit Writer(YAML::Emitter& out) : out_(out) {}
+  template <class T> void field(const char* key, const T& value, const char* doc) {
+    out_ << YAML::Key << key << YAML::Value;
+    if constexpr (std::is_same_v<T, bool>) out_ << (value ? "true" : "false");
+    else if constexpr (std::is_same_v<T, double>) out_ << exact(value);
+    else if constexpr (std::is_integral_v<T>) out_ << std::to_string(value);
+    else if constexpr (std::is_same_v<T, Method>) out_ << value.name();
+    else if constexpr (std::is_same_v<T, LocalizerDecision>) out_ << (value == LocalizerDecision::Likelihood ? "likelihood" : "eq12");
+    if (doc && *doc) out_ << YAML::Comment(doc);
+  }
+  template <class T> void section(const char* key, T& value) {
+    out_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
+    fields(*this, value);
+    out_ << YAML::EndMap;
+  }
+
+ private:
+  YAML::Emitter& out_;
+};
+
+// The top level of the file, walked by both.
+template <class V> void topLevel(V& v, Configuration& c) {
+  v.field("threads", c.threads, "worker threads of every engine object (0: all cores); --threads overrides");
+  v.section("extraction", c.extraction);
+  v.section("matcher", c.matcher);
+  v.section("localizer", c.localizer);
+  v.section("integrate", c.integrate);
+  v.section("vote_grid", c.vote_grid);
+  v.section("segment_map", c.segment_map);
+  v.section("vectorize", c.vectorize);
+}
+
+}  // namespace
+
+Configuration defaultConfiguration() {
+  Configuration c;
+  c.matcher.method = Method::parse("all");
+  c.integrate.matcher.method = Method::parse("all");
+  return c;
+}
+
+Configuration parseConfiguration(const std::string& text, const std::string& name, Configuration base) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ParseError(name, static_cast<std::size_t>(e.mark.line + 1), "not valid YAML: " + e.msg);
+  }
+  Reader r(root, name, "");
+  topLevel(r, base);
+  r.finish();
+  if (base.threads < 0) throw ParseError(name, 0, "'threads' must be >= 0");
+  try {
+    base.extraction.validate();
+    base.matcher.validate();
+    base.localizer.validate();
+    base.integrate.validate();
+    base.vote_grid.validate();
+    base.segment_map.validate();
+    base.vectorize.validate();
+  } catch (const InvalidArgument& e) {
+    throw ParseError(name, 0, e.what());
+  }
+  return base;
+}
+
+Configuration loadConfiguration(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot read the configuration file " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parseConfiguration(ss.str(), path);
+}
+
+std::string configurationYaml(const Configuration& c) {
+  YAML::Emitter out;
+  out.SetIndent(2);
+  Configuration copy = c;
+  Writer w(out);
+  out << YAML::BeginMap;
+  topLevel(w, copy);
+  out << YAML::EndMap;
+  return std::string("# selfloc configuration: metres and radians; a key ending in _deg is in degrees.\n") +
+         out.c_str() + "\n";
+}
+
+}  // namespace selfloc::config

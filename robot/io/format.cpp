@@ -1,0 +1,20 @@
+#include "robot/io/format.h"
+
+#include <cstdarg>
+#include <cstdio>
+
+namespace selfloc {
+
+std::string formatString(const char* format, ...) {
+  std::va_list args, copy;
+  va_start(args, format);
+  va_copy(copy, args);
+  const int n = std::vsnprintf(nullptr, 0, format, copy);
+  va_end(copy);
+  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
+  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, format, args);
+  va_end(args);
+  return out;
+}
+
+}  // namespace selfloc

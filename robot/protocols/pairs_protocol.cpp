@@ -1,0 +1,231 @@
+#include "robot/protocols/pairs_protocol.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+#include <random>
+
+#include "engine/error.h"
+#include "robot/io/format.h"
+#include "robot/io/json_writer.h"
+#ifdef SELFLOC_HAVE_PCL_ICP
+#include "sensors/laser/pcl_icp.h"
+#endif
+
+namespace selfloc {
+
+PriorKind parsePriorKind(const std::string& s) {
+  if (s == "none") return PriorKind::None;
+  if (s == "noisy") return PriorKind::Noisy;
+  throw InvalidArgument("unknown prior '" + s + "' (expected none or noisy)");
+}
+
+std::string priorKindName(PriorKind p) { return p == PriorKind::None ? "none" : "noisy"; }
+
+Method defaultMethod() { return Method::parse("all"); }
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const std::size_t n = v.size(), h = n / 2;
+  std::nth_element(v.begin(), v.begin() + h, v.end());
+  if (n % 2 == 1) return v[h];
+  const double hi = v[h];
+  const double lo = *std::max_element(v.begin(), v.begin() + h);
+  return 0.5 * (lo + hi);
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> pairsOf(const laser::CarmenLog& log, double spacing,
+                                                         std::size_t max_gap) {
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  const auto& s = log.scans;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size() && j - i <= max_gap; ++j)
+      if (std::hypot(s[j].pose.x - s[i].pose.x, s[j].pose.y - s[i].pose.y) >= spacing) {
+        out.emplace_back(i, j);
+        break;
+      }
+  return out;
+}
+
+PairsReport runPairs(const laser::CarmenLog& log, const PairsOptions& options,
+                     const std::function<void(std::size_t, std::size_t)>& progress) {
+  PairsReport report;
+  report.dataset = std::filesystem::path(log.path).filename().string();
+  for (const char* suffix : {".gz", ".log"})
+    if (report.dataset.size() > std::strlen(suffix) &&
+        report.dataset.ends_with(suffix))
+      report.dataset.resize(report.dataset.size() - std::strlen(suffix));
+  report.prior = priorKindName(options.prior);
+
+  const bool icp = options.method == "pcl-icp";
+#ifndef SELFLOC_HAVE_PCL_ICP
+  if (icp) throw InvalidArgument("this build has no PCL ICP peer (configure with SELFLOC_WITH_PCL=ON)");
+#endif
+  MatcherOptions mo = options.matcher;
+  if (!icp) mo.method = options.method == "default" ? defaultMethod() : Method::parse(options.method);
+  mo.threads = options.threads;
+  const Matcher matcher(mo);
+  report.threads = matcher.threads();
+  report.method = icp ? "pcl-icp" : mo.method.name();
+
+  auto pairs = pairsOf(log, options.spacing, options.max_gap);
+  if (options.limit > 0 && pairs.size() > options.limit) pairs.resize(options.limit);
+
+  // The noisy prior is drawn in pair order from one generator, dx then dy then dtheta (BENCHMARK.md).
+  std::mt19937 rng(options.prior_seed);
+  std::uniform_real_distribution<double> ut(-options.prior_max_translation, options.prior_max_translation);
+  const double ra = degToRad(options.prior_max_rotation_deg);
+  std::uniform_real_distribution<double> ur(-ra, ra);
+
+#ifdef SELFLOC_HAVE_PCL_ICP
+  // The PCL ICP peer, configured per prior by measurement (P1 correct % on intel aces fhw [csail
+  // freiburg-101 orebro], median ms per pair intel [csail], on the shared 2-core VM). All runs: all valid
+  // points, no voxel filter, TransformationEstimation2D, 50 iterations per stage unless said; "a > b" is
+  // coarse-to-fine, one align call per gate (metres), each started from the last; eps = transformation /
+  // rotation (1 - cos) / relative fitness epsilon.
+  // noisy:
+  //   1.0, eps 1e-8/1e-8/1e-6 (the previous setup)       52.1 71.5 68.6 [63.5 73.5 67.7]  6-10 ms [18]
+  //   0.25: 76.9 81.8 77.6   0.5: 74.5 84.5 82.3   1.0 > 0.3: 74.6 84.5 86.0 (10-11 ms)
+  //   0.5 > 0.25                                          80.4 86.6 87.3 [85.6 88.7 87.5]  10 ms [28]
+  //   reciprocal correspondences: 1.0: 72.5 74.9 79.7 (better than plain 1.0, worse than the small
+  //   gates); 0.5 > 0.25: 76.6 80.6 79.7 (worse)
+  //   30, 50 or 100 iterations: same (stages stop on the epsilons first); points beyond 20 m dropped:
+  //   +-0.4; eps 1e-6/1e-6/1e-5: +-0.2 with 13-15% fewer iterations; 1e-10/1e-10/0: +-0.2.
+  //   0.4 > 0.2, eps 1e-6/1e-6/1e-5                       80.6 87.2 89.3 [88.1 88.3 88.4]   9 ms [20]
+  //   0.5 > 0.2 > 0.1, eps 1e-6/1e-6/1e-5                 82.2 87.5 89.1 [88.6 89.7 87.9]  11 ms [25]
+  //   chosen (PclIcpOptions' defaults): 0.5 > 0.25 > 0.1, 30 iterations each, eps 1e-6/1e-6/1e-5
+  //                                                       82.3 87.2 89.9 [88.3 89.7 87.9]  11 ms [25]
+  // none (identity guess: the scans are 1 m apart and often turned, outside a small gate's reach):
+  //   1.0: 18.3 27.3 48.3 (10 ms)   1.0 > 0.3: 23.5 33.7 56.7   2 > 0.3: 26.5 42.4 64.1
+  //   3 > 1 > 0.3: 29.2 46.5 68.2   5 > 2 > 1 > 0.3: 30.8 48.5 70.0
+  //   2 > 1 > 0.3: 27.9 44.2 65.9, with reciprocal correspondences: 18.8 34.4 54.0
+  //   points beyond 20 m dropped (2 > 1 > 0.3): -0.4 to -2.3; then eps 1e-6/1e-6/1e-5; 100 instead of
+  //   50 iterations: +-0.2; a last 0.1 stage: +0.2 to +1.0
+  //   10 > 3 > 1 > 0.3                                    31.5 47.8 72.1 [51.4 60.1 48.7]  23 ms [46]
+  //   20 > 5 > 2 > 1 > 0.3                                31.6 47.6 72.7 [51.1 62.9 50.0]  25 ms [51]
+  //   5 > 2 > 1 > 0.5 > 0.25 > 0.1                        31.3 49.9 71.5 [50.9 62.5 50.0]  30 ms [62]
+  //   chosen: 10 > 3 > 1 > 0.5 > 0.25 > 0.1, 50 iterations each, eps 1e-6/1e-6/1e-5
+  //                                                       31.6 49.4 73.9 [51.6 61.2 50.4]  29 ms [62]
+  // About two thirds of these times is libgomp overhead inside FLANN's per-query search (see
+  // sensors/laser/pcl_icp.cpp); it is left in, as it is what stock PCL costs here.
+  laser::PclIcpOptions icp_options;  // noisy: the defaults
+  if (options.prior == PriorKind::None)
+    icp_options.stages = {{10.0, 50}, {3.0, 50}, {1.0, 50}, {0.5, 50}, {0.25, 50}, {0.1, 50}};
+#endif
+
+  using Clock = std::chrono::steady_clock;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto [i, j] = pairs[k];
+    PairOutcome o;
+    o.i = i, o.j = j;
+    o.truth = relativePose(log.scans[i].pose, log.scans[j].pose);
+    if (options.prior == PriorKind::Noisy) {
+      const double dx = ut(rng), dy = ut(rng), dth = ur(rng);
+      o.initial = o.truth * Pose2(dx, dy, dth);
+    }
+    const auto t0 = Clock::now();
+    if (icp) {
+#ifdef SELFLOC_HAVE_PCL_ICP
+      const auto r = laser::pclIcpAlign(log.scans[i].scan.validPoints(), log.scans[j].scan.validPoints(),
+                                        o.initial, icp_options);
+      o.estimate = r.T_1_2;
+      o.measure = r.fitness;
+#endif
+    } else {
+      const PartialMap m1 = laser::extractPartialMap(log.scans[i].scan, options.extraction);
+      const PartialMap m2 = laser::extractPartialMap(log.scans[j].scan, options.extraction);
+      std::optional<Prior> prior;
+      if (options.prior == PriorKind::Noisy) prior = Prior{o.initial};
+      const MatchResult r = matcher.match(m1, m2, prior);
+      o.estimate = r.T_1_2;
+      o.measure = r.measure;
+      o.candidates = r.candidates_evaluated;
+    }
+    o.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    o.error = poseError(o.truth, o.estimate);
+    o.correct = o.error.trans < options.correct_translation &&
+                o.error.rot < degToRad(options.correct_rotation_deg);
+    report.outcomes.push_back(o);
+    if (progress) progress(k + 1, pairs.size());
+  }
+  report.summary = summarize(report.outcomes);
+  return report;
+}
+
+PairsSummary summarize(const std::vector<PairOutcome>& outcomes) {
+  PairsSummary s;
+  s.pairs = outcomes.size();
+  if (outcomes.empty()) return s;
+  std::vector<double> te, re, tec, rec, ms;
+  double cand = 0;
+  for (const auto& o : outcomes) {
+    te.push_back(o.error.trans);
+    re.push_back(radToDeg(o.error.rot));
+    ms.push_back(o.ms);
+    cand += static_cast<double>(o.candidates);
+    if (o.correct) tec.push_back(o.error.trans), rec.push_back(radToDeg(o.error.rot));
+  }
+  s.correct_rate = static_cast<double>(tec.size()) / static_cast<double>(outcomes.size());
+  s.median_trans_err_m = median(te);
+  s.median_rot_err_deg = median(re);
+  s.median_trans_err_correct_m = median(tec);
+  s.median_rot_err_correct_deg = median(rec);
+  s.mean_ms = std::accumulate(ms.begin(), ms.end(), 0.0) / static_cast<double>(ms.size());
+  s.median_ms = median(ms);
+  s.mean_candidates = cand / static_cast<double>(outcomes.size());
+  return s;
+}
+
+std::string pairsJson(const PairsReport& r) {
+  JsonWriter w;
+  const auto& s = r.summary;
+  w.beginObject()
+      .field("protocol", "P1 pairs-1m")
+      .field("dataset", r.dataset)
+      .field("prior", r.prior)
+      .field("method", r.method)
+      .field("threads", r.threads)
+      .field("pairs", s.pairs)
+      .field("correct_rate", s.correct_rate)
+      .field("median_trans_err_m", s.median_trans_err_m)
+      .field("median_rot_err_deg", s.median_rot_err_deg)
+      .field("median_trans_err_correct_m", s.median_trans_err_correct_m)
+      .field("median_rot_err_correct_deg", s.median_rot_err_correct_deg)
+      .field("mean_ms", s.mean_ms)
+      .field("median_ms", s.median_ms)
+      .field("mean_candidates", s.mean_candidates);
+  w.key("per_pair").beginArray();
+  for (const auto& o : r.outcomes) {
+    w.beginObject()
+        .field("i", o.i)
+        .field("j", o.j)
+        .field("trans_err_m", o.error.trans)
+        .field("rot_err_deg", radToDeg(o.error.rot))
+        .field("correct", o.correct)
+        .field("ms", o.ms)
+        .field("measure", o.measure)
+        .field("candidates", o.candidates)
+        .endObject();
+  }
+  w.endArray().endObject();
+  return w.str();
+}
+
+std::string pairsTable(const PairsReport& r) {
+  const auto& s = r.summary;
+  return formatString(
+      "| dataset | prior | method | threads | pairs | correct %% | median err (cm / deg) | "
+      "median err correct (cm / deg) | mean ms | median ms |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
+      "| %s | %s | %s | %d | %zu | %.1f | %.1f / %.2f | %.1f / %.2f | %.2f | %.2f |\n",
+      r.dataset.c_str(), r.prior.c_str(), r.method.c_str(), r.threads, s.pairs,
+      100.0 * s.correct_rate, 100.0 * s.median_trans_err_m, s.median_rot_err_deg,
+      100.0 * s.median_trans_err_correct_m, s.median_rot_err_correct_deg, s.mean_ms,
+      s.median_ms);
+}
+
+}  // namespace selfloc
