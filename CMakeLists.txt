@@ -13,6 +13,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(SELFLOC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(SELFLOC_UNIT_TESTS_ONLY "Build only the layers and their unit tests (the sanitizer pass)" OFF)
 option(SELFLOC_WITH_PCL "Build the PCL ICP peer (sensors/laser/pcl_icp.cpp)" ON)
+option(SELFLOC_WITH_PYTHON "Build the Python module (bindings/python, pybind11)" ON)
+# The layers are static libraries that the Python module links into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports -Wrestrict false positives inside std::string's operator+ (GCC bug 105329).
@@ -35,6 +38,9 @@ add_subdirectory(sensors)
 add_subdirectory(robot)
 
 include(CTest)
+if(SELFLOC_WITH_PYTHON AND NOT SELFLOC_UNIT_TESTS_ONLY)
+  add_subdirectory(bindings/python)
+endif()
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)

@@ -84,10 +84,11 @@ class Reader {
       long long v;
       const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
       if (r.ec != std::errc() || r.ptr != text.data() + text.size()) throw bad("must be a whole number");
-      if (v < static_cast<long long>(std::numeric_limits<T>::min()) ||
-          static_cast<unsigned long long>(v) > static_cast<unsigned long long>(std::numeric_limits<T>::max()) ||
-          (std::is_unsigned_v<T> && v < 0))
-        throw bad("is out of range");
+      const bool fits = std::is_unsigned_v<T>
+                            ? v >= 0 && static_cast<unsigned long long>(v) <= std::numeric_limits<T>::max()
+                            : v >= static_cast<long long>(std::numeric_limits<T>::min()) &&
+                                  v <= static_cast<long long>(std::numeric_limits<T>::max());
+      if (!fits) throw bad("is out of range");
       return static_cast<T>(v);
     } else if constexpr (std::is_same_v<T, Method>) {
       return Method::parse(text);
