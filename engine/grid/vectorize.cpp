@@ -12,6 +12,30 @@ namespace selfloc {
 
 namespace {
 
+// The method: a split-and-merge along traced contours, every step (near) linear in the faces.
+//   1. Faces are linked into chains: the successor of a face is the face that continues the same
+//      obstacle surface at its end vertex. Where two obstacle cells touch only at a corner the surface
+//      follows the obstacle around that corner (obstacles are 8-connected), so a staircase wall at
+//      any angle is one chain. Chains end where the surface runs into unknown cells; around an
+//      obstacle or a room they close. Chains too small to hold a segment are skipped here.
+//   2. Each chain is split recursively at the face whose midpoint is farthest from the chord of the
+//      midpoints, while that is more than max_line_distance (a closed chain first at the face
+//      farthest from its start). Midpoints sample the wall surface: on a straight wall at any angle
+//      they lie within half a cell of it, so a clean wall is never cut.
+//   3. Neighbouring pieces are merged again (also across the start of a closed chain) while the
+//      total-least-squares line of their face midpoints fits them as a wall fits its own: RMS distance
+//      at most max_line_distance / 2 (a clean wall: 0.29 cell), no face farther than
+//      2 * max_line_distance (a bump or notch a cell or two deep is absorbed), and, between two pieces
+//      that would each be a segment on their own, directions within max_angle_difference plus what the
+//      quantization of a short piece explains (atan(1 / length in cells) each).
+//   4. The cut between two neighbouring pieces is moved by up to three faces to where the faces
+//      around it fit their own piece's line best; each piece's line is fitted again to its face
+//      midpoints and its ends are the projections of its first and last vertex. Two kept pieces that
+//      meet at more than 30 degrees, with at most 3 * min_cells faces of dropped pieces between them,
+//      end at the crossing of their lines when it is within 2 cells of the chain between them: the
+//      corner of a rotated room is where its walls meet, not on the staircase.
+//   5. Pieces shorter than min_length or with fewer than min_cells faces are dropped.
+
 // ---- The raster ------------------------------------------------------------------------------------
 // States in a byte raster with a one-cell Unknown border, so the neighbours of any grid cell (the
 // diagonal ones too) are inside it without a bounds check. A face is coded as cell * 4 + side, with

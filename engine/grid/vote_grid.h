@@ -50,14 +50,12 @@ struct VoteGridOptions {
   // normal to the ray, so the margin is measured along the ray), and the cells are looked for among
   // the last max_hit_margin of the ray: at incidence a to the surface that is hit_margin / sin(a)
   // along the ray. A ray that grazes a wall runs through the cells of its surface for a long way
-  // before it ends, and each such pass would be a free vote against the wall. One cell at 5 cm
-  // (0.05): on protocol P2's map of aces (its even scans at their reference poses) 0.1 put an obstacle
-  // within one cell of 1.4% more of the wall points but left a second unvoted cell in front of the
-  // walls, so fewer obstacle cells touched free space (57% of the wall points against 64%) and the
-  // vectorized map explained less of the queries (75% of their length at the true pose against 78%).
+  // before it ends, and each such pass would be a free vote against the wall. One cell at 5 cm: a
+  // wider margin leaves a second unvoted cell in front of the walls, which cuts their surface off the
+  // free space.
   double hit_margin = 0.05;
-  // How far back along a hit ray the margin reaches (metres), >= hit_margin; = hit_margin: a fixed
-  // margin along the ray whatever the incidence (the rule before surfaces were estimated).
+  // How far back along a hit ray the margin reaches (metres), >= hit_margin; = hit_margin gives a
+  // fixed margin along the ray whatever the incidence.
   double max_hit_margin = 1.0;
   // Surface links (metres; 0: none). addScan takes two neighbouring returns of a scan to lie on one
   // surface when they are at most this far apart and the surface goes straight on at one end (the
@@ -66,10 +64,8 @@ struct VoteGridOptions {
   // returns end in. At grazing incidence the returns of one scan fall several cells apart along a wall
   // (r * angle_increment / sin(incidence): 0.14 m at 4 m, 0.5 deg, 15 deg), so without the links each
   // scan sees a wall as dots, and the dots of different scans rarely meet. At a depth jump (an
-  // object's edge in front of a wall) the steps on either side cross the link: never linked. 0.5 m,
-  // under the width of a door; on the aces P2 map the links raised the fraction of wall points (the
-  // merged segment map's, every 2.5 cm) with an obstacle within one cell from 0.66 to 0.76 (0.3 m:
-  // 0.73, 0.8 m: 0.79).
+  // object's edge in front of a wall) the steps on either side cross the link: never linked. 0.5 m is
+  // under the width of a door, so a doorway is not closed.
   double max_surface_gap = 0.5;
   int free_threshold = 2;       // Free when vote >= free_threshold
   int occupied_threshold = -5;  // Obstacle when vote <= occupied_threshold; otherwise see below
@@ -77,9 +73,8 @@ struct VoteGridOptions {
   // of its 8 neighbours has at least one too, from ANOTHER observation (the last observation that hit
   // each cell is stored with it), or is an Obstacle by its own vote. A wall seen in two scans whose
   // hits fall in neighbouring cells (range noise, pose error) is then an obstacle in both cells, while
-  // a person seen in a single scan is still not: every cell of it was hit by that one scan. On the
-  // aces P2 map it raised the fraction of wall points with an obstacle within one cell from 0.72 to
-  // 0.76. false: the thresholds alone.
+  // a person seen in a single scan is still not: every cell of it was hit by that one scan. false: the
+  // thresholds alone.
   bool neighbour_support = true;
   // Throws InvalidArgument unless resolution is finite and positive, both votes are positive,
   // min_vote <= occupied_threshold < free_threshold <= max_vote, min_vote <= 0 <= max_vote, the

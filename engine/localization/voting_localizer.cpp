@@ -83,9 +83,8 @@ Surface sumGaussians(const std::vector<Hypothesis>& hypotheses, const SurfaceGri
   // high as their summed weights: the weights are first added per cell (in hypothesis order), then
   // each band of rows adds the kernel of every occupied cell within reach, in row-major order. Cells
   // hold many hypotheses where the partial map fits (that is the peak), and walking the cells in order
-  // keeps the band's rows in cache: on the intel queries (bench/localizer_bench) 1.8x faster on one
-  // thread than adding every hypothesis in hypothesis order, and 1.73x at 2 threads where that gave
-  // 1.16x (its bands took 1.4x longer when both cores ran them).
+  // keeps the band's rows in cache, which is several times faster than adding every hypothesis in
+  // hypothesis order and scales better with threads.
   std::vector<long> cell(hypotheses.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hypotheses.size(), 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
@@ -418,9 +417,8 @@ LocalizationResult VotingLocalizer::localize(const PartialMap& partial,
         // on the walls it really matches rather than between a wall and a near parallel one, or lose
         // pairs that held it: the field decides. A start already on its walls is refined with the
         // tight gates alone too: the wide ones also match a near parallel wall up to 0.3 m away
-        // (the merged map keeps a second, slightly skewed copy of some long walls), whose pull drags
-        // the pose out of the tight gates' reach (fhw query 201, 3 scans: three such 7-10 m walls;
-        // 0.46 m off after wide then tight, 0.02 m with tight alone, field score 0.84 vs 0.91).
+        // (the merged map keeps a second, slightly skewed copy of some long walls), whose pull can drag
+        // the pose out of the tight gates' reach.
         const RefineResult wide = refineTransform(map_->index, partial.segments, p0, options_.refine, scratch);
         const Pose2 p1 = wide.ok ? wide.T_1_2 : p0;
         const RefineResult tight = refineTransform(map_->index, partial.segments, p1, options_.refine_tight, scratch);

@@ -92,8 +92,8 @@ std::optional<Refined> refineBest(const PointMap& submap, const ScanPoints& scan
 // The fraction of returns that contradict the other side's free space, with scan k at T (frame of the
 // last scan): scan k's returns inside the free space of scans first..k-1, and their returns inside
 // scan k's. The corner measure and the point inliers cannot tell a corridor one door off or a scan
-// turned half round from the truth; the space the scans saw empty can (on orebro, 0-8% of the returns
-// contradict at the truth, 5-50% at the wrong poses that held as many inliers).
+// turned half round from the truth; the space the scans saw empty can: few returns contradict it at
+// the truth, many at a wrong pose that holds as many inliers.
 double freeConflict(const std::vector<PartialMap>& maps, const std::vector<ScanPoints>& points,
                     const std::vector<Pose2>& poses, std::size_t first, std::size_t k, const Pose2& T, double margin) {
   const Pose2 to_prev = poses[k - 1].inverse();
@@ -303,8 +303,8 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
     MatchResult r = matcher.match(local, out.maps[k], prior);
     if (!measured_prior && (!r.found || r.measure_fraction < options.min_measure_fraction)) {
       // A guessed prior's basin holds no good match: search without it (the paper's setting) before
-      // giving up on this scan. (Against odometry, a prior-free match that looks good is more often
-      // an alias than a correction: intel's ATE went from 2.4 m to 14 m with it.)
+      // giving up on this scan. (Not against odometry: there a prior-free match that looks good is
+      // more often an alias than a correction.)
       const MatchResult free = matcher.match(local, out.maps[k]);
       if (free.found && free.measure_fraction > r.measure_fraction) r = free;
     }
@@ -333,12 +333,10 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
                                                options.point_match, odometry);
       if (fell_back && r.found) {
         // A segment match below min_measure_fraction is not trusted by its measure, but it is still
-        // a start: a scan that shares only a few walls with its local map has a low measure, and
-        // on csail, whose odometry turns more than 5 degrees wrong in 188 of its 405 steps, the
-        // prior's basin then ended at the wrong heading (steps 23 and 363: 10 degrees off, half the
-        // returns agreeing) while the weak match lay within half a degree of the reference. When
-        // another start holds the scan, the weak match must hold weak_match_margin of the returns
-        // more than it.
+        // a start: a scan that shares only a few walls with its local map has a low measure, and where
+        // the odometry turns several degrees wrong the prior's basin can end at the wrong heading
+        // while the weak match lies near the truth. When another start holds the scan, the weak match
+        // must hold weak_match_margin of the returns more than it.
         const std::optional<Refined> w =
             refineBest(submap, points[k], {{r.T_1_2, options.submap_max_shift / 10}}, options.submap_max_shift,
                        options.submap_min_inliers, 0.0, options.point_match, odometry);
@@ -347,8 +345,8 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
           best = w;
       }
       if (!best && prior && options.recovery) {
-        // Neither basin holds the scan: the prior is further off than its gate (csail's odometry
-        // turns up to 30 degrees wrong). Wider: the segments within a wide gate, and the prior turned.
+        // Neither basin holds the scan: the prior is further off than its gate (odometry can turn tens
+        // of degrees wrong). Wider: the segments within a wide gate, and the prior turned.
         starts.clear();
         Prior wide = *prior;
         wide.max_translation = options.recovery_gate_translation;

@@ -1,11 +1,11 @@
 #pragma once
-// Batch integration of a sequence of partial maps (issue 3, paper section 4 / Figure 12): each new partial map is
-// integrated onto what came before, without the log's reference poses, then loops are closed.
+// Batch integration of a sequence of partial maps (paper section 4, Figure 12): each new partial map
+// is integrated onto what came before, without the log's reference poses, then loops are closed.
 //  - The corners of the scan's segments are matched onto a local map of the previous scans' segments
 //    (in the frame of the previous scan), with the odometry increment as the prior where the log has
 //    it: that finds the basin, a few centimetres off.
 //  - The pose is refined point-to-line on the raw returns of the previous scans (a submap,
-//    engine/point_map.h), from the segment pose and from the prior, the one more returns agree with
+//    engine/points/point_map.h), from the segment pose and from the prior, the one more returns agree with
 //    winning: that brings it to about a centimetre. When neither basin holds the scan, wider starts
 //    are tried before the prior is kept and the scan counted as a fallback.
 //  - A step without odometry is placed by hypotheses instead (search_without_odometry below): the
@@ -45,7 +45,7 @@ struct IntegrateOptions {
   bool loop_closure = true;
   LoopClosureOptions loops;
   // Scan-to-submap: the pose from the segments (or the prior, when they fail) is refined on the raw
-  // returns of the last `submap_scans` scans (engine/point_map.h). The refined pose is kept when at
+  // returns of the last `submap_scans` scans (engine/points/point_map.h). The refined pose is kept when at
   // least `submap_min_inliers` of the scan's returns agree with the submap and it lies within
   // `submap_max_shift` (metres, and that number / 10 in radians) of where it started.
   bool submap = true;
@@ -59,8 +59,7 @@ struct IntegrateOptions {
   double submap_guess_margin = 0.05;
   // A segment match below min_measure_fraction is refined too, after the others, and replaces their
   // best only if more than this fraction of the returns more agree with it (integrateLog): a weak
-  // match is less of a measurement than odometry, and with no margin aces' steps changed by a return
-  // or two each (its ATE went from 0.089 to 0.094 m, csail's from 0.100 to 0.089 m).
+  // match is less of a measurement than odometry, so a return or two must not decide for it.
   double weak_match_margin = 0.03;
   // Recovery when neither the segments nor the prior's basin hold the scan: the corner matcher gated
   // to recovery_gate_* around the prior, and the prior turned by multiples of
@@ -76,14 +75,12 @@ struct IntegrateOptions {
   // returns leave open, the position along a featureless corridor.
   double odometry_sigma_translation = 0.1;  // metres
   double odometry_sigma_rotation_deg = 5;
-  // Without odometry for a step (--no-odometry, or a log such as orebro whose ODOM lines cover 17 of
-  // its 236 steps) the last motion is a poor guess: orebro's robot drives up to 3 m, then turns up
-  // to 76 degrees on the spot, and the corner matcher's answer from the guess or from no prior was
-  // right in 163 and 132 of its 235 steps (on submaps from the reference poses). Such a step is placed
-  // by hypotheses instead: the corner match gated around the guess, the guess itself, the prior-free
-  // corner match and the best poses of a window search on the submap (engine/point_map.h; its best
-  // alone was right in 215 of the 235), each refined on the submap's returns. The winner has the
-  // largest score
+  // Without odometry for a step (--no-odometry, or a log whose ODOM lines cover few of its steps) the
+  // last motion is a poor guess: a robot may drive metres and then turn on the spot, where the corner
+  // matcher alone, from the guess or from no prior, is often wrong. Such a step is placed by
+  // hypotheses instead: the corner match gated around the guess, the guess itself, the prior-free
+  // corner match and the best poses of a window search on the submap (engine/points/point_map.h),
+  // each refined on the submap's returns. The winner has the largest score
   //   (fraction of returns that agree) - search_conflict_weight * (fraction that contradict what the
   //   last `search_conflict_scans` scans saw: the new scan's returns in their free space and theirs
   //   in its) - search_motion_weight_rotation * |turn| - search_motion_weight_translation * |shift
@@ -92,9 +89,8 @@ struct IntegrateOptions {
   // window (in a corridor a larger turn is most often its mirror image); a pose other than the gated
   // corner match must beat it by `search_guess_margin`, and when that match holds at least
   // `search_trigger_inliers` of the returns it is kept without a search. The motion terms only break
-  // near ties (a corridor matched a door further, a room turned by 90 degrees). Orebro stays fragile:
-  // at these settings its ATE is 0.62 m, and small changes of them give 0.55-0.71 m in 4 of 5 cases
-  // and 1.36 m in one (without the motion terms, 0.26 m at one setting and 2.5-25 m around it).
+  // near ties (a corridor matched a door further, a room turned by 90 degrees). Results on a log
+  // with few odometry steps are sensitive to these settings (docs/tuning-notes.md).
   bool search_without_odometry = true;
   PoseSearchOptions search = integrationSearch();
   double search_conflict_weight = 2.0;
@@ -109,19 +105,17 @@ struct IntegrateOptions {
   // within alternative_margin of it (the contenders) are refined again from a grid around each: moved
   // by -1, 0, 1 times search_restart_offset metres along each axis and search_restart_rotation_deg in
   // heading, scored the same way; such a restart must beat the best by search_guess_margin (0: no
-  // restarts). With more overlap the basins are wide and the search's poses lie in them. The window search keeps the best pose of each
-  // suppression cell (search.nms_translation 0.4 m, nms_rotation 0.1 rad), and where the new scan
-  // overlaps the submap little the refinement's basins are narrower than a cell: orebro's step 213
-  // (2 m ahead, a third of its returns on the submap) refined from the search's poses ends 0.36 m or
-  // 7 degrees off, and from the truth in a better-scoring optimum the search had suppressed. Half the
-  // suppression radius in each dimension covers a cell.
+  // restarts). With more overlap the basins are wide and the search's poses lie in them. The window
+  // search keeps the best pose of each suppression cell (search.nms_translation, nms_rotation), and
+  // where the new scan overlaps the submap little the refinement's basins are narrower than a cell, so
+  // the true optimum may have been suppressed. Half the suppression radius in each dimension covers
+  // a cell.
   double search_restart_offset = 0.2;
   double search_restart_rotation_deg = 2.8647889757;  // 0.05 rad
   // The other placements of such a step that score within `alternative_margin` of the winner and lie
   // at least `alternative_min_distance` metres from it (and from each other) are kept as
-  // alternatives: in a periodic corridor the right one is often second by a few returns (orebro's
-  // step 17: staying put scores 0.70, the true 2 m ahead 0.62), and only a loop can tell them apart
-  // (LoopClosureOptions::alternative_cost_ratio).
+  // alternatives: in a periodic corridor the right one is often second by a few returns, and only a
+  // loop can tell them apart (LoopClosureOptions::alternative_cost_ratio).
   double alternative_margin = 0.12;
   double alternative_min_distance = 0.5;
   PointMapOptions point_map;

@@ -309,8 +309,8 @@ std::size_t takeAlternatives(const std::vector<std::vector<StepAlternative>>& al
     double lowest = trials.front().result.final_cost;
     for (const Trial& t : trials) lowest = std::min(lowest, t.result.final_cost);
     // Among the ties the earliest step: an alias corrupts the submaps the steps after it are placed
-    // on, so they offer the same displacement as their alternative (orebro: step 17 aliased, 18 to 25
-    // each offer the same 2 m); only the first of them explains all the others.
+    // on, so they offer the same displacement as their alternative; only the first of them explains
+    // all the others.
     for (Trial& t : trials)
       if (t.result.final_cost <= lowest * (1 + o.alternative_cost_tie)) {
         best = std::move(t);

@@ -1,16 +1,16 @@
 #pragma once
-// Loop closure of a batch integration (issue 3): edges between a scan and older scans of the same
-// place, found two ways, verified on the raw returns, and optimized with the sequential edges in a
-// pose graph (Ceres).
+// Loop closure of a batch integration (an extension of paper section 4): edges between a scan and
+// older scans of the same place, found two ways, verified on the raw returns, and optimized with the
+// sequential edges in a pose graph (Ceres).
 //  - Near the estimate: the older scans within a radius of the current estimate, matched with the
 //    estimate as the prior (corners, then points). Cheap, and enough while the drift is small.
 //  - Anywhere: the scan and its neighbours are relocalized with no prior in the merged segment map
-//    of the older scans (engine/voting_localizer.h); the older scan nearest the answer is the
-//    candidate. This finds the loops the drift has carried out of any radius.
+//    of the older scans (engine/localization/voting_localizer.h); the older scan nearest the answer
+//    is the candidate. This finds the loops the drift has carried out of any radius.
 // Every candidate is refined point-to-line on the returns of the older scans around it
-// (engine/point_map.h) and kept only if most returns agree, few fall into space those scans saw empty,
-// and the correction is plausible for the distance travelled since; one whose returns are only
-// marginally convincing (a place that changed) is kept in a later round where the estimate the
+// (engine/points/point_map.h) and kept only if most returns agree, few fall into space those scans
+// saw empty, and the correction is plausible for the distance travelled since; one whose returns are
+// only marginally convincing (a place that changed) is kept in a later round where the estimate the
 // confident loops closed already predicts it. Loops the optimized graph still disagrees with are
 // dropped and the graph is optimized again without them.
 #include <cstddef>
@@ -58,12 +58,10 @@ struct LoopClosureOptions {
   // agreeing and at most marginal_max_free_conflict contradicting returns is kept only in a later
   // round (once the confident loops have closed the estimate) and only where the estimate already
   // predicts it within consistency_translation and consistency_rotation_deg, the bounds within
-  // which the graph keeps a loop. A right loop can look marginal when the place changed (orebro's
-  // closing loop: 48% agree, 16% land where a door or people were); a wrong one must then both look
-  // nearly right and agree with the graph. Such a loop corrects the graph locally but cannot pull it
-  // into another basin. On the six P3 logs the bounds (0.47, 0.17), (0.45, 0.17), (0.40, 0.20) and
-  // (0.35, 0.25) all made no ATE worse by more than 1 mm; these sit in the middle, well clear of
-  // orebro's loop (at 0.15 conflict it is lost). Equal to the bounds above: no marginal loops.
+  // which the graph keeps a loop. A right loop can look marginal when the place changed (a door
+  // opened, people passed); a wrong one must then both look nearly right and agree with the graph.
+  // Such a loop corrects the graph locally but cannot pull it into another basin. Fractions of the
+  // new scan's returns; equal to the bounds above: no marginal loops.
   double marginal_min_point_inliers = 0.40;
   double marginal_max_free_conflict = 0.20;
   // The correction a loop applies to the estimate must be below max_correction + drift_per_metre *
@@ -72,7 +70,7 @@ struct LoopClosureOptions {
   double drift_per_metre = 0.05;
   // Detection on the optimized estimate and optimization alternate this many times.
   int rounds = 2;
-  // Edge covariances from the point refinement's Hessian (engine/pose_graph_covariance.h), each
+  // Edge covariances from the point refinement's Hessian (engine/mapping/pose_graph_covariance.h), each
   // return's distance to its line counted with `point_sigma` metres, each direction's standard
   // deviation between the min and max below (metres, radians). Off, or for an edge without a
   // refinement, the fixed sigmas after them.

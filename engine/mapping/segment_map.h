@@ -1,5 +1,5 @@
 #pragma once
-// The global segment map (issue 3): every scan's segments placed at its pose, with the pieces of one
+// The global segment map: every scan's segments placed at its pose, with the pieces of one
 // wall merged into one segment. A wall seen from a hundred poses is a hundred overlapping, slightly
 // different segments; the map a robot relocalizes in (and a person reads) wants one line per wall.
 #include <cstddef>

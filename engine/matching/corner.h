@@ -24,9 +24,8 @@ struct Corner {
 };
 
 struct CornerOptions {
-  // The crossing may lie up to this far from each segment (metres; 0 inside it). Measured on the
-  // Radish logs: 0.3 m found a usable corner pair in 18% of intel's P1 pairs, 3 m in 43%, 20 m (any
-  // crossing within laser range) in 52%, at the cost of more candidates.
+  // The crossing may lie up to this far from each segment (metres; 0 inside it): any crossing within
+  // laser range, since more usable corner pairs are worth the extra candidates.
   double vertex_tolerance = 20.0;
   // Nearly parallel lines cross far away and imprecisely: only amplitudes in this range (radians).
   double min_amplitude = 0.3490658504;  // 20 degrees

@@ -45,8 +45,7 @@ inline bool matchSegments(const Segment& s1, const Segment& s2_moved, const Matc
 // A spatial index over M1's segments: a uniform grid whose cells list the segments passing within
 // max_distance of them. A query returns the few M1 segments near a moved M2 segment, so that one
 // evaluation costs about O(n2 * k) instead of O(n2 * n1). Below `grid_above` segments the index is a
-// plain list: walking the grid costs more than testing a dozen segments (bench/segment_index_bench on
-// intel's scans of ~11 segments: the grid 1.31x slower than brute force, FLANN 3.1x slower than the grid).
+// plain list, because walking the grid costs more than testing a dozen segments.
 class SegmentIndex {
  public:
   SegmentIndex(const std::vector<Segment>& m1, double max_distance, double cell_size = 1.0,

@@ -148,8 +148,6 @@ std::vector<Pose2> pointVoteStarts(const MatcherOptions& o, const PartialMap& m1
                          o.segment_end_max_segments, o.point_vote_bin, o.point_vote_rotations);
   // The winner's heading too: in a corridor the segments fix the rotation and leave the position
   // along it free, so a weak winner's rotation is often right when its translation is not.
-  // P1 prior none, correct % intel aces csail freiburg-101 orebro fhw: 80.6 83.1 86.4 92.1 83.6 89.9
-  // without it, 80.4 83.4 86.8 92.1 83.6 90.1 with it.
   addRotation(rotations, winner_heading, o.point_vote_bin);
   std::vector<Candidate> peaks;
   std::vector<double> votes;
@@ -171,10 +169,9 @@ std::vector<Pose2> pointVoteStarts(const MatcherOptions& o, const PartialMap& m1
   }
   std::sort(ranked.begin(), ranked.end());
   // Refined on the returns: the segments of such a pair are what misled the corner candidates,
-  // and on them a peak a decimetre off slides along its walls (P1 prior none, correct % intel aces
-  // orebro, window 5 m: 77.9 80.9 81.5 refined on the segments, 79.6 82.0 82.8 on the returns). Not
-  // deduplicated against the corner and segment-end starts: a start a few decimetres from a peak
-  // may have refined into another basin.
+  // and on them a peak a decimetre off slides along its walls. Not deduplicated against the corner
+  // and segment-end starts: a start a few decimetres from a peak may have refined into another
+  // basin.
   std::vector<Pose2> starts;
   for (std::size_t k = 0; k < std::min(ranked.size(), o.point_vote_refine); ++k)
     starts.push_back(peaks[ranked[k].second].T_1_2);
@@ -233,11 +230,10 @@ std::vector<ScoredCandidate> Matcher::evaluate(const SegmentIndex& index,
                                                std::span<const Candidate> candidates,
                                                std::size_t top) const {
   if (threads() == 1) return evaluateSerial(index, m2, candidates, options_.test, top);
-  // Two fixed chunks per thread, each keeping its own top list, merged by the reduction: on the ~400
-  // candidates of one scan pair, the per-chunk allocations and merges of a reduction with a grain of
-  // 16 candidates cost a tenth of the work (P4 on intel, 2 threads: 1.72x with it, 1.86x with 2
-  // chunks per thread, 1.83x with 1, 1.80x with 4). The merge is a total order, so the result is the
-  // serial one whatever the split.
+  // Two fixed chunks per thread, each keeping its own top list, merged by the reduction: with a
+  // small grain the per-chunk allocations and merges cost a noticeable share of the work on the few
+  // hundred candidates of one scan pair. The merge is a total order, so the result is the serial one
+  // whatever the split.
   auto& scratch = *scratch_;
   const std::size_t n = candidates.size();
   const std::size_t chunks = std::min<std::size_t>(n, 2 * static_cast<std::size_t>(threads()));

@@ -69,21 +69,11 @@ struct MatcherOptions {
   double point_refine_max_shift = 0.3;
   // Without a prior the polish runs with `prior_free_polish` instead (its normal_neighbour_distance
   // aside: the points are built with point_refinement's) and may move the winner by up to
-  // `prior_free_polish_max_shift` (metres, and radians / 10). The segments leave a corridor's
-  // position along its walls a few decimetres off, and the least-squares polish slid along them to
-  // where the door frames and clutter agree less (orebro (210, 211) and (211, 212): started at the
-  // reference it ends 0.21 and 0.26 m off, 106 -> 93 and 123 -> 102 returns within 5 cm). A Huber
-  // kernel keeps the returns only one scan saw from pulling it, and gates held until the step stops
-  // let the clutter pull it the rest of the way. P1 prior none, correct % intel aces csail
-  // freiburg-101 orebro fhw (2026-12-12, one thread): 80.5 83.6 87.1 92.4 83.6 90.1 with
-  // point_refinement and 0.3 m; 80.6 84.5 87.1 92.4 84.9 90.1 with these (median 1.12-1.67 ms a pair,
-  // no more than before: the stages stop early). Huber scale 0.05 / 0.065 / 0.1 / 0.12: 80.8 84.5
-  // 87.1 92.4 84.5 90.1 / 80.8 84.7 87.1 92.4 84.5 90.1 / 80.6 84.3 87.1 92.4 84.9 90.1 / 80.6 84.5
-  // 87.1 92.4 84.9 90.1; no kernel: 80.4 83.8 87.1 92.4 84.5 89.5. With scale 0.05: the kernel alone
-  // (linear 0.4 -> 0.1 gate, 20 iterations, 0.3 m) 80.5 83.8 87.1 92.4 84.1 90.1; stages 0.5 / 0.25
-  // / 0.1 at 0.3 / 0.4 / 0.5 m: 80.6 83.8 87.1 92.4 83.6 90.1 / 80.6 84.1 87.1 92.4 84.5 90.1 / 80.6
-  // 84.3 86.8 92.4 84.5 89.9. Also with these on the point vote's refinements: 80.7 84.1 87.1 92.4
-  // 84.9 90.1.
+  // `prior_free_polish_max_shift` (metres, and radians / 10). The segments leave a corridor's position
+  // along its walls a few decimetres off, and a plain least-squares polish slides along them to where
+  // door frames and clutter agree less: a Huber kernel (scale in metres) keeps the returns only one
+  // scan saw from pulling it, and gates (metres) held until the step stops let the clutter pull it the
+  // rest of the way.
   PointRefineOptions prior_free_polish = [] {
     PointRefineOptions o;
     o.iterations = 60;
@@ -102,13 +92,10 @@ struct MatcherOptions {
   // cluttered room has hundreds of weak corners.
   std::size_t max_corners = 60;
   std::size_t refine_top = 8;  // distinct best candidates refined (after non-maximum suppression)
-  // Without a prior (the paper's setting: nothing is known of the motion between the two maps). The
-  // prior path uses none of these. P1 with prior none, 2026-12-12: on intel and aces, 245 and 142 of
-  // the 283 and 156 failures had no candidate that refines to the truth, most of them pairs whose
-  // matched walls are all parallel (corridors: no corner), and the refinement slid candidates along
-  // such walls by metres. Correct % intel, aces, csail, freiburg-101, orebro, fhw: 68.8 64.5 78.9
-  // 84.5 73.3 89.5 without these, 75.2 78.1 83.1 89.3 78.4 89.1 with them (one thread, median
-  // 0.69-1.70 ms a pair).
+  // Without a prior (the paper's setting: nothing is known of the motion between the two maps). Most
+  // failures there are pairs whose matched walls are all parallel (corridors: no corner), where the
+  // refinement slides candidates along the walls; these options add candidates and scores that do not
+  // depend on corners. The prior path uses none of them.
   // - Segment ends as virtual corners (candidates.h, pairSegmentEnds) ...
   bool segment_ends = true;
   double segment_end_min_length = 0.3;       // metres
@@ -119,8 +106,7 @@ struct MatcherOptions {
   // ... chosen by their measure plus `segment_end_point_weight` metres per return of M2 (every
   // `segment_end_point_stride`-th ray, each counting for the stride) within `point_score_distance` of
   // a return of M1: along a corridor the ends give many shifts of equal measure, and the returns tell
-  // them apart before any is refined (P1 prior none, correct % intel aces csail freiburg-101 orebro
-  // fhw: 75.2 78.1 83.1 89.3 78.4 89.1 by measure alone, 76.6 80.2 85.4 90.0 80.6 89.3 with it).
+  // them apart before any is refined.
   double segment_end_point_weight = 0.05;
   std::size_t segment_end_point_stride = 4;
   // - Screening: with more than `prefilter_keep` candidates, all are first measured with only the
@@ -137,47 +123,23 @@ struct MatcherOptions {
   //   at every shift, the clutter they drop does not.
   double point_score_weight = 0.05;
   double point_score_distance = 0.1;
-  //   A return agrees when it lies within point_score_distance of the surface M1 saw there
-  //   (surfaceInliers: the line through M1's nearest return within `point_score_gate` metres, seen
-  //   from the same side); 0: when a return of M1 lies within point_score_distance, either side.
-  //   Walls sampled more sparsely than twice point_score_distance agree best, by returns of M1,
-  //   where M2's samples fall on M1's: in a corridor often at no shift along it (aces 316-317 and
-  //   318-319: the refined truth 1.1 m from the winner had 123 and 140 such returns, the winner 147
-  //   and 148). P1 prior none, correct % intel aces csail freiburg-101 orebro fhw, without the
-  //   truncated refinement step on singular matches (refinement.h): 80.5 83.6 87.1 92.4 83.6 90.1 at
-  //   0; 81.2 84.7 87.6 92.8 84.1 90.3 at 0.3; on the line but either side: 80.9 84.3 87.3 92.4 83.6
-  //   90.1 (gate 0.2: 80.8 83.8 87.1 92.4 83.6 90.1; within 0.05 of the line: 80.5 82.0 87.8 92.1
-  //   83.6 90.3); at 0.4: 81.3 84.7 87.6 92.8 84.1 90.1; within 0.15: 81.0 84.5 87.1 92.8 84.1 89.9;
-  //   M2's normal also within 37 degrees of M1's: 81.1 84.7 88.3 92.8 84.1 90.6. With that step:
-  //   80.6 83.4 87.1 92.4 83.6 90.1 at 0, 81.3 85.2 87.6 92.8 84.1 90.3 at 0.3; the side from M1's
-  //   line (both sensors on the same side of it) instead of the view directions: 81.0 85.0 87.6 92.4
-  //   83.6 90.3, both tests: 81.2 85.0 87.6 92.8 84.1 90.3; the same count also ranking the segment
-  //   ends: 81.3 85.0 87.6 92.8 84.1 90.3, the point-vote peaks: 81.2 85.0 87.6 92.8 84.5 90.3 (one
-  //   thread, median 1.2-2.0 ms a pair either way).
-  //   With the prior-free polish (prior_free_polish above) as well: 81.5 86.1 87.3 92.8 85.3 90.3.
+  //   A return agrees when it lies within point_score_distance (metres) of the surface M1 saw there:
+  //   the line through M1's nearest return within `point_score_gate` metres, seen from the same side
+  //   (surfaceInliers); 0 counts any return of M1 within point_score_distance, either side. The line
+  //   is needed because walls sampled more sparsely than twice point_score_distance otherwise agree
+  //   best where M2's samples happen to fall on M1's, which in a corridor is often at no true shift.
   double point_score_gate = 0.3;
   double point_conflict_weight = 0.2;
   std::size_t point_conflict_stride = 4;
-  // - A correlative search on the returns (candidates.h, pointVoteCandidates) for the rotations most
-  //   wall length agrees on (rotationHypotheses over the segment-end segments): where the shared walls
-  //   are all parallel or only one is shared (a turn of more than 90 degrees leaves little overlap to
-  //   a 180-degree fan), no corner and no segment end lands near the truth, but the clutter and wall
-  //   pieces the two scans share still correlate there. Run only when the winner is weak or
-  //   ambiguous, so most pairs pay nothing for it: its refined score is below `point_vote_below`
-  //   times that of a perfect overlap (the shorter map's length plus point_score_weight per return of
-  //   the smaller scan), or a refined candidate away from it (nms_*) scores within
-  //   `point_vote_ambiguity` times that. Each rotation's `per_rotation` best peaks are ranked by the
-  //   point part of the score (on every `point_vote_stride`-th return of M2, which also vote) and the
-  //   `point_vote_refine` best are refined on the returns and scored as the other candidates.
-  //   P1 prior none, correct % intel aces csail freiburg-101 orebro fhw: 76.6 80.2 85.4 90.0 80.6 89.3
-  //   without it; 79.8 82.0 85.6 92.1 83.2 89.7 for weak winners only at 0.4; 80.4 82.2 86.1 92.1
-  //   83.6 89.9 at 0.5; 80.6 83.1 86.4 92.1 83.6 89.9 with the ambiguous ones too at 0.02 (at 0.05:
-  //   80.5 83.1 86.4 92.1 83.6 90.1, but orebro's P3 ATE went from 0.363 to 0.471 m, its steps
-  //   without odometry placed a centimetre or two differently); 80.4 83.6 86.4 91.8 83.6 90.6 for
-  //   every pair, at about twice the median time. With the winner's heading among the rotations:
-  //   80.4 83.4 86.8 92.1 83.6 90.1 refining the best 4 peaks, 80.5 83.6 87.1 92.4 83.6 90.1 the best 6
-  //   (8: no better; 8 rotations: 80.4 83.4 87.1 92.4 83.6 90.1; point_vote_below 0.6: 80.4 83.8 87.1
-  //   92.4 83.2 90.3 at up to 2.4 ms median).
+  // - A correlative search on the returns (candidates.h, pointVoteCandidates) at the rotations most
+  //   wall length agrees on: where the shared walls are all parallel or only one is shared, no corner
+  //   and no segment end lands near the truth, but the clutter the two scans share still correlates
+  //   there. It runs only when the refined winner scores below `point_vote_below` times a perfect
+  //   overlap (the shorter map's length plus point_score_weight per return of the smaller scan), or a
+  //   rival away from it (nms_*) scores within `point_vote_ambiguity` times that, so most pairs pay
+  //   nothing for it. Each rotation's best peaks are ranked by the point part of the score (on every
+  //   `point_vote_stride`-th return of M2) and the `point_vote_refine` best are refined and scored as
+  //   the other candidates.
   bool point_vote = true;
   double point_vote_below = 0.5;
   double point_vote_ambiguity = 0.02;

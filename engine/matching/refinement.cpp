@@ -55,11 +55,8 @@ RefineResult refineTransform(const SegmentIndex& index, const std::vector<Segmen
     // The plain step needs constraints in two independent directions plus rotation: check the
     // normal matrix is well conditioned before trusting it. The truncated step (min_eigen_ratio)
     // only needs a match: it leaves the directions the matches do not fix where they were, so a
-    // corridor candidate whose walls are all parallel is still turned and moved across them (kept
-    // as it came, it scored a degree off against the truth refined; P1 prior none, correct % intel
-    // aces csail freiburg-101 orebro fhw, with the matcher's surface score: 81.2 84.7 87.6 92.8 84.1
-    // 90.3 with the full-rank test, 81.3 85.2 87.6 92.8 84.1 90.3 without it, at one pair or at two;
-    // with its former point score: 80.5 83.6 87.1 92.4 83.6 90.1 and 80.6 83.4 87.1 92.4 83.6 90.1).
+    // corridor candidate whose walls are all parallel is still turned and moved across them rather
+    // than kept a degree off as it came.
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(H);
     const bool degenerate =
         options.min_eigen_ratio > 0

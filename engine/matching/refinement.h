@@ -16,8 +16,8 @@ struct RefineOptions {
   // residual points' RMS lever arm, so the three parameters share units) whose eigenvalue is below
   // this fraction of the largest. Along a corridor the walls do not fix the position along them, and
   // the few degrees by which real walls are not parallel turn that near-null direction into steps of
-  // metres: 0.001 keeps a candidate where its corners or ends put it (P1 without prior, with the
-  // segment-end candidates: intel 72.6 -> 74.5%, aces 74.0 -> 75.9%; 0.01 and 0.1 gave less).
+  // metres: 0.001 keeps a candidate where its corners or ends put it, while larger ratios drop
+  // directions the walls do fix.
   // 0: the plain step (only a singular matrix stops the refinement). Above 0 a refinement stops
   // only when no segment matches.
   double min_eigen_ratio = 0.0;

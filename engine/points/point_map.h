@@ -98,10 +98,9 @@ struct PointMatchOptions {
   // pull much less than the many returns that agree.
   double robust_scale = 0.03;  // metres
   // A return with no line within the gate is pulled onto its nearest map point with this weight
-  // (relative to a point-to-line residual; 0: such returns are left out). Small: sparse far returns
-  // matched point to point pull towards the pose they were sampled from, which along a featureless
-  // corridor is the previous scan's (aces' ATE went from 0.103 to 0.079 m at 0.1; at 1 the simulated
-  // office lost a step along its corridor).
+  // (relative to a point-to-line residual; 0: such returns are left out). Small, because sparse far
+  // returns matched point to point pull towards the pose they were sampled from, which along a
+  // featureless corridor is the previous scan's.
   double point_to_point_weight = 0.1;
   // Levenberg damping, times the Hessian's larger translation entry for x and y and its rotation entry
   // for theta: where the scene leaves a direction unconstrained (a featureless corridor) the pose
@@ -148,11 +147,11 @@ PointMatchResult matchScanToMap(const PointMap& map, const ScanPoints& scan, con
 
 // Exhaustive search for a scan's pose on the map's points (correlative scan matching, E. Olson, "Real-
 // time correlative scan matching", ICRA 2009), for when there is no prior to start a refinement from:
-// an orebro step without odometry moves up to 3 m and turns up to 76 degrees, and the corner matcher's
-// prior-free answer is right in about half of its steps, while a window search holds the truth in
-// nearly all. The map's points are blurred into a likelihood grid; every heading on a regular step and
-// every translation on the grid's cells is scored by the summed likelihood of the scan's returns. The
-// best few distinct poses come out, to be refined (matchScanToMap) and judged by the caller.
+// a step without odometry may move metres and turn far on the spot, beyond the reach of a refinement
+// and often of the corner matcher, while a window search holds the truth in nearly every case. The
+// map's points are blurred into a likelihood grid; every heading on a regular step and every
+// translation on the grid's cells is scored by the summed likelihood of the scan's returns. The best
+// few distinct poses come out, to be refined (matchScanToMap) and judged by the caller.
 struct PoseSearchOptions {
   double window_translation = 3.5;    // metres: half-extent on x and y around the centre
   double window_rotation = 3.14159265358979;  // radians: half-extent around the centre's heading

@@ -133,10 +133,7 @@ PointRefineResult refineOnPoints(const PointSet& a, const PointSet& b, const Pos
       if (n.isZero()) {
         // No line through the point (clutter: a chair leg, a door jamb; a wall sampled sparsely):
         // matched point to point, it pins the pose in both directions. Along a corridor such points
-        // are the only ones that do. P1 with the noisy prior, correct % (2026-12-12): orebro 83.6 ->
-        // 87.9, aces 86.3 -> 88.8, intel 83.4 -> 85.3, freiburg-101 93.8 -> 95.2, fhw 91.0 -> 92.0,
-        // csail 90.3 -> 90.1. Keeping only the points that stand in front of their surroundings
-        // gave less (85.3, 85.9, 83.9 on the first three).
+        // are the only ones that do.
         const Vec2 d = q - a.points()[k];
         const Eigen::Vector3d Jx(1, 0, perp.x()), Jy(0, 1, perp.y());
         const double w = weight(d.norm());

@@ -21,8 +21,7 @@ struct PointRefineOptions {
   // max_distance_end, for a third of the iterations each; a stage ends early once a step moves less
   // than `stage_converged` metres (and a tenth of that in radians). Along a corridor only a few
   // clutter returns pin the position and the pose moves towards them over many steps, which a gate
-  // shrinking under it cuts short: from the segment pose of aces (264, 268), 0.19 m off with the
-  // linear 0.4 -> 0.1 m gate over 20 iterations, 0.02 m with 0.5 / 0.25 / 0.1 m held 30 each.
+  // shrinking under it cuts short.
   double max_distance_mid = 0.0;
   double stage_converged = 1e-4;
   // > 0: Huber weights on the residuals, quadratic up to this (metres) and linear beyond. Least
