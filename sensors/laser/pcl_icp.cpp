@@ -49,9 +49,8 @@ PclIcpResult pclIcpAlign(const std::vector<Vec2>& points1, const std::vector<Vec
   if (target->size() < 3 || source->size() < 3 || options.stages.empty()) return result;
 
   // Nearest neighbours come from PCL's default KdTreeFLANN. Its per-query knnSearch opens an OpenMP
-  // parallel region (one thread), which costs a futex system call in libgomp: on the shared 2-core VM
-  // that is about 1.1 us per query and two thirds of the time per pair (perf, intel noisy). It is the
-  // stock PCL a user gets, so it stays in the timings.
+  // parallel region (one thread), which costs a futex system call in libgomp and most of the time per
+  // pair. It is the stock PCL a user gets, so it stays in the timings.
   Icp2D icp;
   icp.setTransformationEstimation(
       pcl::make_shared<pcl::registration::TransformationEstimation2D<pcl::PointXYZ, pcl::PointXYZ>>());

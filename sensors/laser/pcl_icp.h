@@ -14,7 +14,7 @@ struct PclIcpStage {
 };
 
 // The defaults are the configuration `selfloc pairs --method pcl-icp --prior noisy` uses (a guess within
-// about 0.3 m / 10 deg; see runPairs in robot/pairs_protocol.cpp for the measurements behind it).
+// about 0.3 m / 10 deg; docs/tuning-notes.md has the measurements behind it).
 struct PclIcpOptions {
   // Coarse-to-fine: each stage is one align call started from the previous one's result (the first
   // from `initial`). Empty: no alignment, the initial guess is returned.

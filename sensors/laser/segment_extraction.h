@@ -27,17 +27,16 @@ struct SegmentExtractionOptions {
   // Break a run between consecutive valid rays whose end points are farther apart than
   // max(break_distance, break_distance_factor * r * |angle_increment|) (metres), r the smaller of the
   // two ranges. Point spacing on a wall is r * angle_increment / cos(incidence), so factor 10 keeps a
-  // wall seen up to ~84 degrees off its normal in one run: on the six Radish logs (1 and 0.5 degree
-  // rays) 5 cut corridor walls at grazing angles into pieces (mean segment 1.2-2.1 m against 1.3-2.3 m,
-  // fewer corners), and jumps it no longer breaks at are still split off by the split step.
+  // wall seen up to ~84 degrees off its normal in one run; a smaller factor cuts corridor walls at
+  // grazing angles into pieces, and the jumps it no longer breaks at are still split off by the split
+  // step.
   double break_distance = 0.25;
   double break_distance_factor = 10.0;
   // Merge neighbouring segments when their joint least-squares line fits all points within
   // split_distance (plus the per-metre term) and their direction differs less than this (radians).
   double merge_angle = 0.0872664626;  // 5 degrees
-  // Short segments are noisy, but the corners they form are most of the landmarks in cluttered rooms:
-  // on intel, 0.3 m / 5 points left 6 segments a scan and a correct P1 rate of 16%; 0.15 m / 3
-  // points leave 11 and, with the free-space check, 69% (README).
+  // Short segments are noisy, but the corners they form are most of the landmarks in cluttered rooms,
+  // so the minimum is small.
   std::size_t min_points = 3;         // a segment needs at least this many points
   double min_length = 0.15;           // metres
   // An end point of a segment farther than max(end_outlier_distance, 3 * rms of the other points) from
