@@ -127,7 +127,7 @@ std::string writeIntegrationOutputs(const laser::CarmenLog& log, const Integrati
   }
 
   // The merged map, not every scan's segments: one line per wall reads better and keeps the file
-  // small (intel: about ten thousand raw segments).
+  // small.
   SvgPicture svg;
   svg.segments(map.segments, "#2c3e50", 0.04);
   std::vector<Segment> path;

@@ -30,7 +30,7 @@ struct IntegrationReport {
   bool odometry = false;
   // Steps (scan intervals) with an odometry prior, and steps placed by the window-search hypotheses
   // because they had none (IntegrateOptions::search_without_odometry): a log whose ODOM lines cover
-  // few of its steps (orebro: 17 of 236) is integrated mostly without odometry, and says so.
+  // few of its steps is integrated mostly without odometry, and says so.
   std::size_t odometry_intervals = 0;
   std::size_t searched_steps = 0;
   std::size_t alternatives_taken = 0;  // searched steps loop closure moved to another placement

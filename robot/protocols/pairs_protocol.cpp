@@ -82,36 +82,9 @@ PairsReport runPairs(const laser::CarmenLog& log, const PairsOptions& options,
   std::uniform_real_distribution<double> ur(-ra, ra);
 
 #ifdef SELFLOC_HAVE_PCL_ICP
-  // The PCL ICP peer, configured per prior by measurement (P1 correct % on intel aces fhw [csail
-  // freiburg-101 orebro], median ms per pair intel [csail], on the shared 2-core VM). All runs: all valid
-  // points, no voxel filter, TransformationEstimation2D, 50 iterations per stage unless said; "a > b" is
-  // coarse-to-fine, one align call per gate (metres), each started from the last; eps = transformation /
-  // rotation (1 - cos) / relative fitness epsilon.
-  // noisy:
-  //   1.0, eps 1e-8/1e-8/1e-6 (the previous setup)       52.1 71.5 68.6 [63.5 73.5 67.7]  6-10 ms [18]
-  //   0.25: 76.9 81.8 77.6   0.5: 74.5 84.5 82.3   1.0 > 0.3: 74.6 84.5 86.0 (10-11 ms)
-  //   0.5 > 0.25                                          80.4 86.6 87.3 [85.6 88.7 87.5]  10 ms [28]
-  //   reciprocal correspondences: 1.0: 72.5 74.9 79.7 (better than plain 1.0, worse than the small
-  //   gates); 0.5 > 0.25: 76.6 80.6 79.7 (worse)
-  //   30, 50 or 100 iterations: same (stages stop on the epsilons first); points beyond 20 m dropped:
-  //   +-0.4; eps 1e-6/1e-6/1e-5: +-0.2 with 13-15% fewer iterations; 1e-10/1e-10/0: +-0.2.
-  //   0.4 > 0.2, eps 1e-6/1e-6/1e-5                       80.6 87.2 89.3 [88.1 88.3 88.4]   9 ms [20]
-  //   0.5 > 0.2 > 0.1, eps 1e-6/1e-6/1e-5                 82.2 87.5 89.1 [88.6 89.7 87.9]  11 ms [25]
-  //   chosen (PclIcpOptions' defaults): 0.5 > 0.25 > 0.1, 30 iterations each, eps 1e-6/1e-6/1e-5
-  //                                                       82.3 87.2 89.9 [88.3 89.7 87.9]  11 ms [25]
-  // none (identity guess: the scans are 1 m apart and often turned, outside a small gate's reach):
-  //   1.0: 18.3 27.3 48.3 (10 ms)   1.0 > 0.3: 23.5 33.7 56.7   2 > 0.3: 26.5 42.4 64.1
-  //   3 > 1 > 0.3: 29.2 46.5 68.2   5 > 2 > 1 > 0.3: 30.8 48.5 70.0
-  //   2 > 1 > 0.3: 27.9 44.2 65.9, with reciprocal correspondences: 18.8 34.4 54.0
-  //   points beyond 20 m dropped (2 > 1 > 0.3): -0.4 to -2.3; then eps 1e-6/1e-6/1e-5; 100 instead of
-  //   50 iterations: +-0.2; a last 0.1 stage: +0.2 to +1.0
-  //   10 > 3 > 1 > 0.3                                    31.5 47.8 72.1 [51.4 60.1 48.7]  23 ms [46]
-  //   20 > 5 > 2 > 1 > 0.3                                31.6 47.6 72.7 [51.1 62.9 50.0]  25 ms [51]
-  //   5 > 2 > 1 > 0.5 > 0.25 > 0.1                        31.3 49.9 71.5 [50.9 62.5 50.0]  30 ms [62]
-  //   chosen: 10 > 3 > 1 > 0.5 > 0.25 > 0.1, 50 iterations each, eps 1e-6/1e-6/1e-5
-  //                                                       31.6 49.4 73.9 [51.6 61.2 50.4]  29 ms [62]
-  // About two thirds of these times is libgomp overhead inside FLANN's per-query search (see
-  // sensors/laser/pcl_icp.cpp); it is left in, as it is what stock PCL costs here.
+  // The PCL ICP peer is tuned per prior (gates in metres, coarse to fine, each stage started from the
+  // last): with the noisy prior a few small gates suffice, while without one the scans start up to a
+  // metre apart and turned, so the first gates must reach that far (docs/tuning-notes.md).
   laser::PclIcpOptions icp_options;  // noisy: the defaults
   if (options.prior == PriorKind::None)
     icp_options.stages = {{10.0, 50}, {3.0, 50}, {1.0, 50}, {0.5, 50}, {0.25, 50}, {0.1, 50}};
