@@ -1,7 +1,7 @@
 #pragma once
 // A plain occupancy grid: a rectangle of Free / Obstacle / Unknown cells with its place in the world.
-// It is what a map looks like once the votes are counted (engine/vote_grid.h) or once a map file is
-// read (robot/map_io.h), and what the vectorizer (engine/vectorize.h) turns into segments.
+// It is what a map looks like once the votes are counted (engine/grid/vote_grid.h) or once a map file is
+// read (robot/io/map_io.h), and what the vectorizer (engine/grid/vectorize.h) turns into segments.
 #include <cstddef>
 #include <vector>
 

@@ -172,7 +172,7 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
     scored.emplace_back(score, pm.T_map_scan);
     // Against the corner match around the last motion, another pose needs a margin: along a
     // regular path that match is usually right, and a corridor offers aliases as good to within a
-    // few returns (selfloc's simulated office: one a door further, 2 m off, without the margin).
+    // few returns.
     const double margin = (best_is_gated && i >= gated_end) || i >= restarts_begin ? options.search_guess_margin : 0.0;
     if (!best || score > best_score + margin) {
       best = Refined{pm.T_map_scan, pm.inliers, pm.hessian}, best_score = score;

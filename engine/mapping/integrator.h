@@ -32,7 +32,7 @@ inline PoseSearchOptions integrationSearch() {
 }
 
 struct IntegrateOptions {
-  bool use_odometry = true;           // ODOM increments as the prior (robot/odometry.h)
+  bool use_odometry = true;           // ODOM increments as the prior (sensors/laser/odometry.h)
   std::size_t local_map_scans = 5;    // previous scans whose segments form the local map
   // A segment match whose measure is below this fraction of the new scan's segment length is not
   // trusted as the pose: it is refined only after the prior (weak_match_margin), and without a

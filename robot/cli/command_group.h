@@ -1,6 +1,6 @@
 #pragma once
 // A group of subcommands that parses its own arguments (CLI11): `selfloc NAME ...` hands argv from NAME
-// on to run(). The groups are listed in robot/selfloc_main.cpp; each lives in robot/cli/NAME_command.cpp.
+// on to run(). The groups are listed in robot/cli/selfloc_main.cpp; each lives in robot/cli/NAME_command.cpp.
 namespace selfloc::cli {
 
 struct CommandGroup {

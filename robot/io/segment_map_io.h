@@ -1,5 +1,5 @@
 #pragma once
-// Segment map files: the global segment map the engine builds (engine/segment_map.h), written by
+// Segment map files: the global segment map the engine builds (engine/mapping/segment_map.h), written by
 // `selfloc integrate` as segments.txt and read back by the relocalizer. Plain text, so a person can
 // read, diff and edit one:
 //   # selfloc segment map v1
@@ -7,7 +7,7 @@
 //   ax ay bx by
 //   ...
 // One directed segment a -> b a line (world frame, metres, the seen side on the left, see
-// engine/segment.h), fields separated by blanks or tabs. '#' starts a comment anywhere; blank lines
+// engine/geometry/segment.h), fields separated by blanks or tabs. '#' starts a comment anywhere; blank lines
 // are skipped.
 #include <string>
 #include <vector>

@@ -1,8 +1,8 @@
 #pragma once
 // What `selfloc integrate` writes into its output folder: trajectory.tum (TUM), map.yaml + map.pgm
 // (ROS map_server), map.png (the grid with the trajectory), segments.txt (the global segment map:
-// every scan's segments at its estimated pose, merged where they overlap, engine/segment_map.h, in the
-// format of robot/segment_map_io.h), segments.svg (those merged segments and the trajectory, with the
+// every scan's segments at its estimated pose, merged where they overlap, engine/mapping/segment_map.h, in the
+// format of robot/io/segment_map_io.h), segments.svg (those merged segments and the trajectory, with the
 // raw and merged counts) and report.json. Each file is written to a temporary name and renamed.
 #include <optional>
 #include <string>
