@@ -1,8 +1,8 @@
 #pragma once
 // What `selfloc integrate` writes into its output folder: trajectory.tum (TUM), map.yaml + map.pgm
 // (ROS map_server), map.png (the grid with the trajectory), segments.txt (the global segment map:
-// every scan's segments at its estimated pose, merged where they overlap, engine/segment_map.h, in the
-// format of robot/segment_map_io.h), segments.svg (those merged segments and the trajectory, with the
+// every scan's segments at its estimated pose, merged where they overlap, engine/mapping/segment_map.h, in the
+// format of robot/io/segment_map_io.h), segments.svg (those merged segments and the trajectory, with the
 // raw and merged counts) and report.json. Each file is written to a temporary name and renamed.
 #include <optional>
 #include <string>
@@ -30,7 +30,7 @@ struct IntegrationReport {
   bool odometry = false;
   // Steps (scan intervals) with an odometry prior, and steps placed by the window-search hypotheses
   // because they had none (IntegrateOptions::search_without_odometry): a log whose ODOM lines cover
-  // few of its steps (orebro: 17 of 236) is integrated mostly without odometry, and says so.
+  // few of its steps is integrated mostly without odometry, and says so.
   std::size_t odometry_intervals = 0;
   std::size_t searched_steps = 0;
   std::size_t alternatives_taken = 0;  // searched steps loop closure moved to another placement
