@@ -17,6 +17,13 @@ add_library(selfloc_engine
   occupancy_grid.cpp
   vectorize.cpp
   voting_localizer.cpp
+  planning/planning_options.cpp
+  planning/obstacle_polygons.cpp
+  planning/grown_obstacles.cpp
+  planning/piece_index.cpp
+  planning/visibility_planner.cpp
+  planning/grid_planner.cpp
+  planning/planning_map.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})
