@@ -29,6 +29,8 @@ find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nlohmann_json REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

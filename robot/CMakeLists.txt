@@ -15,9 +15,16 @@ add_library(selfloc_robot
   progress.cpp
   relocalize_protocol.cpp
   trajectory.cpp
+  exploration/coverage.cpp
+  exploration/frontiers.cpp
+  exploration/explorer.cpp
+  exploration/plan_picture.cpp
+  exploration/generated_map.cpp
+  cli/plan_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
-target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)
+target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+target_include_directories(selfloc_robot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)

@@ -1,0 +1,67 @@
+#pragma once
+// The knobs of the closed-loop exploration simulation (paper section 2.3: with a goal it cannot
+// reach, the robot explores until the whole environment is mapped).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "engine/planning/planning_options.h"
+#include "engine/pose2.h"
+#include "engine/vote_grid.h"
+#include "sensors/sim/floor_plan.h"
+
+namespace selfloc::exploration {
+
+// An obstacle that is not there at first (a person stepping in, a door closed behind the robot):
+// part of the world once the robot has driven `after_m` metres.
+struct AppearingBox {
+  sim::Box box;
+  double after_m = 0.0;
+};
+
+struct ExplorationOptions {
+  double robot_width_m = 0.4;
+  double resolution_m = 0.05;      // vote-grid cells (the paper's 5 cm)
+  // The laser: a 180 degree fan (CARMEN layout) of `rays` rays, returns beyond sensor_range_m are
+  // not seen (the ray is free out to that range).
+  std::size_t rays = 181;
+  double sensor_range_m = 5.0;
+  double range_noise_m = 0.01;
+  // Motion: a scan after every step_m driven or turn_step_rad turned in place.
+  double step_m = 0.25;
+  double turn_step_rad = 0.3490658503988659;  // 20 degrees
+  double speed_mps = 0.5;                     // for the simulated clock
+  double turn_rate_radps = 1.0;
+  // Odometry noise, as in the laser simulator: a drive of d reads d * (1 + trans * N) and turns the
+  // heading by drift * d; a turn of a reads a + rot * |a| * N.
+  double odom_trans_noise = 0.02;
+  double odom_rot_noise = 0.02;
+  double odom_heading_drift = 0.001;
+  // Localization: each scan registered (point to line, engine/point_map.h) on the returns of the last
+  // `keyframes` key scans (one every keyframe_spacing_m or keyframe_turn_rad), starting from odometry.
+  bool localize = true;
+  std::size_t keyframes = 12;
+  double keyframe_spacing_m = 0.5;
+  double keyframe_turn_rad = 0.3490658503988659;
+  double min_inlier_fraction = 0.5;  // a registration below this keeps the odometry pose
+  // Re-planning: the obstacles and the path are rebuilt from the map after this many scans (the map
+  // grows), and whenever the target is reached.
+  std::size_t replan_every_scans = 6;
+  // The range check ahead: a return closer than stop_distance_m in front, within the robot's width,
+  // stops it; the returns there join the planner as an obstacle (incrementally) and it re-plans.
+  double stop_distance_m = 0.5;
+  // Frontiers: free cells next to unknown ones, in 8-connected groups of at least min_frontier_cells;
+  // the robot drives to the nearest free place within robot_width_m / 2 + frontier_reach_m of one.
+  std::size_t min_frontier_cells = 3;
+  double frontier_reach_m = 0.15;
+  // Budgets: the run stops after this much driving or this many scans.
+  double max_distance_m = 1000.0;
+  std::size_t max_scans = 20000;
+  std::uint32_t seed = 1;
+  planning::ObstacleOptions obstacles;
+  VoteGridOptions vote_grid;  // its resolution is replaced by resolution_m
+  std::vector<AppearingBox> appearing;
+  void validate() const;  // throws InvalidArgument
+};
+
+}  // namespace selfloc::exploration
