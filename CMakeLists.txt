@@ -32,6 +32,12 @@ find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
+# The libraries the front ends, the formats and the commands use (all Debian packages, scripts/setup.sh).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

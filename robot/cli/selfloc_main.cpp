@@ -26,6 +26,7 @@
 #include "engine/localization/voting_localizer.h"
 #include "robot/io/svg.h"
 #include "robot/io/trajectory.h"
+#include "robot/cli/plan_command.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 #include "sensors/sim/laser_sim.h"
@@ -545,7 +546,7 @@ const Command kCommands[] = {
 
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
-    {nullptr, nullptr, nullptr},  // placeholder: a zero-length array is not C++
+    {"plan", "plans a path on a map; `plan explore` explores a simulated plan; `plan bench`", cli::runPlanCommand},
 };
 
 void printUsage(std::FILE* f) {
