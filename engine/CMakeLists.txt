@@ -17,6 +17,9 @@ add_library(selfloc_engine
   occupancy_grid.cpp
   vectorize.cpp
   voting_localizer.cpp
+  cooperative/measurements.cpp
+  cooperative/centralized_filter.cpp
+  cooperative/distributed_filter.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})
