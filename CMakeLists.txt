@@ -29,6 +29,10 @@ find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CycloneDDS REQUIRED)  # robot/coop: the robots of `selfloc coop robot` talk over DDS
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)
