@@ -3,6 +3,7 @@
 #include <dds/dds.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <optional>
@@ -27,10 +28,18 @@ void CoopRobotOptions::validate() const {
                           " (0.." + std::to_string(hall.robots - 1) + ")");
   if (domain < 0 || domain > 200) throw InvalidArgument("--domain must be in [0, 200], got " + std::to_string(domain));
   if (!(timeout_s > 0.0)) throw InvalidArgument("--timeout must be > 0 seconds");
-  if (hall.robots > 40) throw InvalidArgument("--robots: the shipped DDS configuration finds at most 40 participants on one host");
+  if (dds_config.empty() && hall.robots > 40)
+    throw InvalidArgument("--robots: the shipped DDS configuration finds at most 40 participants on one host "
+                          "(MaxAutoParticipantIndex); give a --dds-config for more");
 }
 
 namespace {
+
+std::string secondsText(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
+}
 
 using Msg = selfloc_coop_Message;
 using Clock = std::chrono::steady_clock;
@@ -147,7 +156,7 @@ class Bus {
         throw IoError("robot " + std::to_string(o_.id) + ": found " + std::to_string(pub.current_count) + " of " +
                       std::to_string(n_) + " robots' readers and " + std::to_string(sub.current_count) +
                       " writers on DDS domain " + std::to_string(o_.domain) + " within " +
-                      std::to_string(o_.timeout_s) + " s");
+                      secondsText(o_.timeout_s));
       dds_sleepfor(DDS_MSECS(10));
     }
   }
@@ -174,8 +183,8 @@ class Bus {
         }
       const auto left = deadline - Clock::now();
       if (left <= Clock::duration::zero())
-        throw IoError("robot " + std::to_string(o_.id) + ": no " + what + " within " + std::to_string(o_.timeout_s) +
-                      " s (a robot stopped, or a message was lost)");
+        throw IoError("robot " + std::to_string(o_.id) + ": no " + what + " within " + secondsText(o_.timeout_s) +
+                      " (a robot stopped, or a message was lost)");
       const dds_duration_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
       const dds_return_t rc = dds_waitset_wait(waitset_, nullptr, 0, ns);
       ddsCheck(rc, "waiting for messages");
