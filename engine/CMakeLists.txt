@@ -30,6 +30,9 @@ add_library(selfloc_engine
   planning/visibility_planner.cpp
   planning/grid_planner.cpp
   planning/planning_map.cpp
+  cooperative/measurements.cpp
+  cooperative/centralized_filter.cpp
+  cooperative/distributed_filter.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

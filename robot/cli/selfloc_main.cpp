@@ -27,6 +27,7 @@
 #include "robot/io/svg.h"
 #include "robot/io/trajectory.h"
 #include "robot/cli/plan_command.h"
+#include "robot/cli/coop_command.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 #include "sensors/sim/laser_sim.h"
@@ -547,6 +548,7 @@ const Command kCommands[] = {
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
     {"plan", "plans a path on a map; `plan explore` explores a simulated plan; `plan bench`", cli::runPlanCommand},
+    {"coop", "cooperative localization of n robots: distributed Kalman update over DDS (section 5)", runCoopCommand},
 };
 
 void printUsage(std::FILE* f) {
