@@ -18,6 +18,7 @@ add_library(selfloc_engine
   vectorize.cpp
   voting_localizer.cpp
   vision/floor_projection.cpp
+  vision/floor_calibration_error.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

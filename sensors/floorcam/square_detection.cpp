@@ -45,16 +45,27 @@ std::array<Vec2, 4> displayCounterClockwise(std::array<Vec2, 4> q) {
   return q;
 }
 
-double meanInside(const cv::Mat& grey, const std::vector<cv::Point>& poly, cv::Mat& scratch, int dilate) {
-  scratch.setTo(0);
-  cv::fillConvexPoly(scratch, poly, 255);
-  if (dilate > 0) {
-    cv::Mat ring;
-    cv::dilate(scratch, ring, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * dilate + 1, 2 * dilate + 1)));
-    cv::Mat inner = scratch.clone();
-    cv::bitwise_xor(ring, inner, scratch);
+// The mean grey inside the polygon (ring_px = 0) or in a ring of ring_px around it, computed on the
+// polygon's bounding box only.
+double meanInside(const cv::Mat& grey, const std::vector<cv::Point>& poly, int ring_px) {
+  cv::Rect box = cv::boundingRect(poly);
+  box.x -= ring_px + 1;
+  box.y -= ring_px + 1;
+  box.width += 2 * ring_px + 2;
+  box.height += 2 * ring_px + 2;
+  box &= cv::Rect(0, 0, grey.cols, grey.rows);
+  if (box.empty()) return 0.0;
+  std::vector<cv::Point> local;
+  for (const auto& p : poly) local.emplace_back(p.x - box.x, p.y - box.y);
+  cv::Mat inner(box.size(), CV_8UC1, cv::Scalar(0));
+  cv::fillConvexPoly(inner, local, 255);
+  cv::Mat mask = inner;
+  if (ring_px > 0) {
+    cv::Mat outer;
+    cv::dilate(inner, outer, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * ring_px + 1, 2 * ring_px + 1)));
+    cv::bitwise_xor(outer, inner, mask);
   }
-  return cv::mean(grey, scratch)[0];
+  return cv::mean(grey(box), mask)[0];
 }
 
 // Sub-pixel refinement of one side a -> b: edge points along normals, then a robust line through them.
@@ -146,7 +157,6 @@ std::optional<DetectedSquare> detectSquare(const cv::Mat& image, const SquareDet
   const double W = image.cols, H = image.rows, max_area = options.max_area_fraction * W * H;
   const double margin = options.border_margin_px;
   std::optional<Candidate> best;
-  cv::Mat scratch(grey8.size(), CV_8UC1);
   for (double level : levels) {
     cv::threshold(smooth, bin, level, 255, cv::THRESH_BINARY);
     cv::morphologyEx(bin, bin, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
@@ -164,8 +174,8 @@ std::optional<DetectedSquare> detectSquare(const cv::Mat& image, const SquareDet
       for (const auto& p : poly)
         inside = inside && p.x >= margin && p.y >= margin && p.x <= W - 1 - margin && p.y <= H - 1 - margin;
       if (!inside) continue;
-      const double in = meanInside(grey, poly, scratch, 0);
-      const double around = meanInside(grey, poly, scratch, 4);
+      const double in = meanInside(grey, poly, 0);
+      const double around = meanInside(grey, poly, 4);
       const double contrast = in - around;
       if (contrast < options.min_contrast) continue;
       // The square is the brightest thing in view: rank by contrast with its surroundings (a floor tile
@@ -211,7 +221,7 @@ std::optional<DetectedSquare> detectSquare(const cv::Mat& image, const SquareDet
   d.vertices_px = displayCounterClockwise(q);
   std::vector<cv::Point> poly;
   for (const auto& p : q) poly.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
-  d.contrast = meanInside(grey, poly, scratch, 0) - meanInside(grey, poly, scratch, 4);
+  d.contrast = meanInside(grey, poly, 0) - meanInside(grey, poly, 4);
   d.edge_rms_px = worst_rms;
   return d;
 }
