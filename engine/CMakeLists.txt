@@ -33,6 +33,8 @@ add_library(selfloc_engine
   cooperative/measurements.cpp
   cooperative/centralized_filter.cpp
   cooperative/distributed_filter.cpp
+  vision/floor_projection.cpp
+  vision/floor_calibration_error.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

@@ -22,6 +22,7 @@ add_library(selfloc_robot
   exploration/plan_picture.cpp
   exploration/generated_map.cpp
   cli/plan_command.cpp
+  cli/floorcam_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 

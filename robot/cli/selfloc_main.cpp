@@ -28,6 +28,7 @@
 #include "robot/io/trajectory.h"
 #include "robot/cli/plan_command.h"
 #include "robot/cli/coop_command.h"
+#include "robot/cli/floorcam_command.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 #include "sensors/sim/laser_sim.h"
@@ -549,6 +550,7 @@ const Command kCommands[] = {
 const cli::CommandGroup kGroups[] = {
     {"plan", "plans a path on a map; `plan explore` explores a simulated plan; `plan bench`", cli::runPlanCommand},
     {"coop", "cooperative localization of n robots: distributed Kalman update over DDS (section 5)", runCoopCommand},
+    {"floorcam", "floor camera: calibrate, simulate (paper section 2)", cli::runFloorcamCommand},
 };
 
 void printUsage(std::FILE* f) {
