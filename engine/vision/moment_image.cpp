@@ -1,0 +1,430 @@
+#include "engine/vision/moment_image.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
+#include <algorithm>
+#include <string>
+
+#include "engine/error.h"
+
+// The row kernels are compiled for the baseline and for AVX2 / AVX-512 machines, chosen at load time
+// (GCC function multiversioning): the build stays portable and the inner loops get the wide vectors.
+// Integer arithmetic and the same IEEE operations in every clone: identical results on every machine.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define SELFLOC_VECTOR_CLONES __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4")))
+#else
+#define SELFLOC_VECTOR_CLONES
+#endif
+
+namespace selfloc {
+
+namespace {
+
+constexpr int kCentre = 128;  // values are centred on this before their powers are summed
+constexpr int kBandRows = 48;  // rows per band of the dense kernel (a band re-sums window_px rows)
+
+// Sliding column sums of the powers of one band: element pad + i is image column-channel i; the pads
+// stay zero, so a window reaching past the left or right border sums zeros there.
+struct ColumnSums {
+  std::vector<std::int32_t> c1, c2, c3;
+  std::vector<std::uint32_t> c4;  // <= 15 * 128^4 < 2^32
+  void resize(std::size_t n) {
+    c1.assign(n, 0);
+    c2.assign(n, 0);
+    c3.assign(n, 0);
+    c4.assign(n, 0);
+  }
+  void clear() {
+    std::fill(c1.begin(), c1.end(), 0);
+    std::fill(c2.begin(), c2.end(), 0);
+    std::fill(c3.begin(), c3.end(), 0);
+    std::fill(c4.begin(), c4.end(), 0u);
+  }
+};
+
+// c += powers(add) - powers(sub), for n values; either row may be null (a row outside the image).
+SELFLOC_VECTOR_CLONES
+void updateColumns(std::int32_t* __restrict c1, std::int32_t* __restrict c2, std::int32_t* __restrict c3,
+                   std::uint32_t* __restrict c4, const std::uint8_t* __restrict add,
+                   const std::uint8_t* __restrict sub, std::size_t n) {
+  if (add && sub) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t a = static_cast<std::int32_t>(add[i]) - kCentre;
+      const std::int32_t s = static_cast<std::int32_t>(sub[i]) - kCentre;
+      const std::int32_t a2 = a * a, s2 = s * s;
+      c1[i] += a - s;
+      c2[i] += a2 - s2;
+      c3[i] += a2 * a - s2 * s;
+      c4[i] += static_cast<std::uint32_t>(a2 * a2) - static_cast<std::uint32_t>(s2 * s2);
+    }
+  } else if (add) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t a = static_cast<std::int32_t>(add[i]) - kCentre;
+      const std::int32_t a2 = a * a;
+      c1[i] += a;
+      c2[i] += a2;
+      c3[i] += a2 * a;
+      c4[i] += static_cast<std::uint32_t>(a2 * a2);
+    }
+  } else if (sub) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t s = static_cast<std::int32_t>(sub[i]) - kCentre;
+      const std::int32_t s2 = s * s;
+      c1[i] -= s;
+      c2[i] -= s2;
+      c3[i] -= s2 * s;
+      c4[i] -= static_cast<std::uint32_t>(s2 * s2);
+    }
+  }
+}
+
+// Horizontal window sums of the column sums and eq. 9 for column-channels [i0, i1), all with N pixels
+// in their window. c* point at image column-channel 0 of the padded arrays; `step` = channels.
+template <int K>
+inline __attribute__((always_inline)) void combineRunK(const std::int32_t* __restrict c1,
+                                                       const std::int32_t* __restrict c2,
+                                                       const std::int32_t* __restrict c3,
+                                                       const std::uint32_t* __restrict c4, std::ptrdiff_t step,
+                                                       std::size_t i0, std::size_t i1, std::int64_t n,
+                                                       float* __restrict mean, float* __restrict m4,
+                                                       std::size_t out0) {
+  constexpr int h = K / 2;
+  const std::uint64_t n1 = static_cast<std::uint64_t>(n);
+  const std::uint64_t k4n2 = 4 * n1 * n1, k6n = 6 * n1, n3 = n1 * n1 * n1;
+  const std::int32_t centre_sum = kCentre * static_cast<std::int32_t>(n);
+  const float nf = static_cast<float>(n);
+  const double n4 = static_cast<double>(n1 * n1 * n1 * n1);
+  for (std::size_t i = i0; i < i1; ++i) {
+    std::int32_t s1 = 0, s2 = 0, s3 = 0;
+    std::uint64_t s4 = 0;
+    for (int d = -h; d <= h; ++d) {
+      const std::ptrdiff_t j = static_cast<std::ptrdiff_t>(i) + d * step;
+      s1 += c1[j];
+      s2 += c2[j];
+      s3 += c3[j];
+      s4 += c4[j];
+    }
+    // Q = N^3 S4 - 4 N^2 S1 S3 + 6 N S1^2 S2 - 3 S1^4 in 64-bit modular arithmetic: every term is
+    // formed exactly mod 2^64 and the true Q lies in [0, 2^63), so the result is exact.
+    const std::int32_t a2 = s1 * s1;  // <= (15^2 * 128)^2 < 2^31
+    const std::uint64_t t13 = static_cast<std::uint64_t>(static_cast<std::int64_t>(s1) * s3);
+    const std::uint64_t t112 = static_cast<std::uint64_t>(static_cast<std::int64_t>(a2) * s2);
+    const std::uint64_t t1111 = static_cast<std::uint64_t>(static_cast<std::int64_t>(a2) * a2);
+    const std::uint64_t q = n3 * s4 - k4n2 * t13 + k6n * t112 - 3 * t1111;
+    mean[i - i0 + out0] = static_cast<float>(s1 + centre_sum) / nf;
+    m4[i - i0 + out0] = static_cast<float>(static_cast<double>(static_cast<std::int64_t>(q)) / n4);
+  }
+}
+
+SELFLOC_VECTOR_CLONES
+void combineRun(int window, const std::int32_t* c1, const std::int32_t* c2, const std::int32_t* c3,
+                const std::uint32_t* c4, std::ptrdiff_t step, std::size_t i0, std::size_t i1, std::int64_t n,
+                float* mean, float* m4, std::size_t out0) {
+  switch (window) {
+#define SELFLOC_CASE(K) \
+  case K:               \
+    return combineRunK<K>(c1, c2, c3, c4, step, i0, i1, n, mean, m4, out0);
+    SELFLOC_CASE(1)
+    SELFLOC_CASE(3)
+    SELFLOC_CASE(5)
+    SELFLOC_CASE(7)
+    SELFLOC_CASE(9)
+    SELFLOC_CASE(11)
+    SELFLOC_CASE(13)
+    SELFLOC_CASE(15)
+#undef SELFLOC_CASE
+  }
+}
+
+// Bilinear blend out = a * (1 - t) + b * t for n values (t = 0 returns a exactly, t = 1 b).
+SELFLOC_VECTOR_CLONES
+void blendRows(const float* __restrict a, const float* __restrict b, float t, float* __restrict out,
+               std::size_t n) {
+  const float s = 1.0f - t;
+  for (std::size_t i = 0; i < n; ++i) out[i] = a[i] * s + b[i] * t;
+}
+
+int clippedCount(int i, int h, int size) { return std::min(size - 1, i + h) - std::max(0, i - h) + 1; }
+
+void checkView(const ImageView8& image) {
+  if (image.channels < 1 || image.channels > 4)
+    throw InvalidArgument("moment image: channels must be 1 .. 4, got " + std::to_string(image.channels));
+  if (image.width <= 0 || image.height <= 0 || !image.data)
+    throw InvalidArgument("moment image: empty image (" + std::to_string(image.width) + " x " +
+                          std::to_string(image.height) + ")");
+  if (image.stride_bytes < static_cast<std::ptrdiff_t>(image.width) * image.channels)
+    throw InvalidArgument("moment image: stride " + std::to_string(image.stride_bytes) +
+                          " bytes is shorter than a row of " + std::to_string(image.width) + " x " +
+                          std::to_string(image.channels) + " bytes");
+}
+
+void shape(MomentImage& out, const ImageView8& image) {
+  const std::size_t n = static_cast<std::size_t>(image.width) * image.height * image.channels;
+  out.width = image.width;
+  out.height = image.height;
+  out.channels = image.channels;
+  if (out.mean.size() != n) out.mean.resize(n);
+  if (out.moment4.size() != n) out.moment4.resize(n);
+}
+
+}  // namespace
+
+MomentValue momentFromSums(std::int64_t s1, std::uint64_t q, std::int64_t n) {
+  const std::uint64_t n1 = static_cast<std::uint64_t>(n);
+  return {static_cast<float>(s1) / static_cast<float>(n),
+          static_cast<float>(static_cast<double>(static_cast<std::int64_t>(q)) /
+                             static_cast<double>(n1 * n1 * n1 * n1))};
+}
+
+void MomentImageOptions::validate() const {
+  if (window_px < 1 || window_px > kMaxWindow || window_px % 2 == 0)
+    throw InvalidArgument("moment image: window_px must be odd and in [1, " + std::to_string(kMaxWindow) +
+                          "], got " + std::to_string(window_px));
+  if (grid_step_px < 1)
+    throw InvalidArgument("moment image: grid_step_px must be >= 1, got " + std::to_string(grid_step_px));
+  if (threads < 0) throw InvalidArgument("moment image: threads must be >= 0, got " + std::to_string(threads));
+}
+
+struct MomentKernel::Workspace {
+  std::vector<ColumnSums> sums;  // one per band (dense) or per chunk of grid rows (sparse)
+  std::size_t padded = 0;        // length of each column-sum array
+  // Sparse: per grid row, the moments at every pixel of that row, horizontally interpolated.
+  std::vector<float> row_mean, row_m4;
+  std::vector<float> grid_mean, grid_m4;  // per chunk: the values at the grid columns of one grid row
+  std::vector<int> grid_u, grid_v;
+  std::vector<int> left;      // per column: index of the grid column at or left of it
+  std::vector<float> weight;  // per column: bilinear weight of the grid column right of it
+  int width = -1, height = -1, channels = -1;
+
+  void prepare(const ImageView8& image, int window, int step, std::size_t slots) {
+    const int h = window / 2;
+    const std::size_t padded_now = static_cast<std::size_t>(image.width + 2 * h) * image.channels;
+    if (image.width != width || image.height != height || image.channels != channels ||
+        padded_now != padded || sums.size() < slots) {
+      width = image.width;
+      height = image.height;
+      channels = image.channels;
+      padded = padded_now;
+      sums.resize(std::max(sums.size(), slots));
+      for (auto& s : sums) s.resize(padded);
+      grid_u = gridCoordinates(width, step);
+      grid_v = gridCoordinates(height, step);
+      left.assign(width, 0);
+      weight.assign(width, 0.0f);
+      for (std::size_t j = 0; j + 1 < grid_u.size(); ++j)
+        for (int u = grid_u[j]; u <= grid_u[j + 1]; ++u) {
+          if (u == grid_u[j + 1] && j + 2 < grid_u.size()) break;  // the next interval starts here
+          left[u] = static_cast<int>(j);
+          const int span = grid_u[j + 1] - grid_u[j];
+          weight[u] = span > 0 ? static_cast<float>(u - grid_u[j]) / static_cast<float>(span) : 0.0f;
+        }
+      const std::size_t row = static_cast<std::size_t>(width) * channels;
+      row_mean.assign(grid_v.size() * row, 0.0f);
+      row_m4.assign(grid_v.size() * row, 0.0f);
+      grid_mean.assign(std::max(sums.size(), slots) * grid_u.size() * channels, 0.0f);
+      grid_m4.assign(grid_mean.size(), 0.0f);
+    }
+  }
+};
+
+MomentKernel::MomentKernel(const MomentImageOptions& options) : options_(options) {
+  options_.validate();
+  arena_ = options_.threads > 0 ? std::make_unique<tbb::task_arena>(options_.threads)
+                                : std::make_unique<tbb::task_arena>();
+  ws_ = std::make_unique<Workspace>();
+}
+MomentKernel::~MomentKernel() = default;
+MomentKernel::MomentKernel(MomentKernel&&) noexcept = default;
+MomentKernel& MomentKernel::operator=(MomentKernel&&) noexcept = default;
+
+int MomentKernel::threads() const { return arena_->max_concurrency(); }
+
+std::vector<int> MomentKernel::gridCoordinates(int size, int step) {
+  std::vector<int> g;
+  for (int i = 0; i < size; i += step) g.push_back(i);
+  if (g.empty() || g.back() != size - 1) g.push_back(size - 1);
+  if (g.size() == 1) g.push_back(size - 1);  // a 1-pixel axis: a degenerate interval of one point
+  return g;
+}
+
+void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
+  checkView(image);
+  const int W = image.width, H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
+  const std::size_t bands = static_cast<std::size_t>((H + kBandRows - 1) / kBandRows);
+  ws_->prepare(image, K, options_.grid_step_px, bands);
+  shape(out, image);
+  const std::size_t row_len = static_cast<std::size_t>(W) * C;
+  const std::size_t pad = static_cast<std::size_t>(h) * C;
+  Workspace& ws = *ws_;
+  auto rowPtr = [&](int v) { return image.data + static_cast<std::ptrdiff_t>(v) * image.stride_bytes; };
+
+  arena_->execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, bands, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t b = range.begin(); b != range.end(); ++b) {
+            ColumnSums& cs = ws.sums[b];
+            cs.clear();
+            const int r0 = static_cast<int>(b) * kBandRows, r1 = std::min(H, r0 + kBandRows);
+            for (int v = std::max(0, r0 - h); v <= std::min(H - 1, r0 + h); ++v)
+              updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
+                            rowPtr(v), nullptr, row_len);
+            for (int v = r0; v < r1; ++v) {
+              const int rows_in = clippedCount(v, h, H);
+              float* mean = out.mean.data() + static_cast<std::size_t>(v) * row_len;
+              float* m4 = out.moment4.data() + static_cast<std::size_t>(v) * row_len;
+              // Runs of columns with the same clipped window (the border columns one by one).
+              for (int u = 0; u < W;) {
+                const int cols_in = clippedCount(u, h, W);
+                int u_end = u + 1;
+                while (u_end < W && clippedCount(u_end, h, W) == cols_in) ++u_end;
+                combineRun(K, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, C,
+                           static_cast<std::size_t>(u) * C, static_cast<std::size_t>(u_end) * C,
+                           static_cast<std::int64_t>(rows_in) * cols_in, mean, m4, static_cast<std::size_t>(u) * C);
+                u = u_end;
+              }
+              if (v + 1 < r1) {
+                const int add = v + h + 1, sub = v - h;
+                updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
+                              add < H ? rowPtr(add) : nullptr, sub >= 0 ? rowPtr(sub) : nullptr, row_len);
+              }
+            }
+          }
+        },
+        tbb::simple_partitioner());
+  });
+}
+
+void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
+  checkView(image);
+  const int W = image.width, H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
+  const int step = options_.grid_step_px;
+  // Slots of column sums: one per chunk of grid rows, a fixed partition whatever the thread count.
+  const std::size_t grid_rows = MomentKernel::gridCoordinates(H, step).size();
+  constexpr std::size_t kChunkRows = 8;
+  const std::size_t chunks = (grid_rows + kChunkRows - 1) / kChunkRows;
+  ws_->prepare(image, K, step, chunks);
+  shape(out, image);
+  Workspace& ws = *ws_;
+  const std::size_t row_len = static_cast<std::size_t>(W) * C;
+  const std::size_t pad = static_cast<std::size_t>(h) * C;
+  const std::size_t gcols = ws.grid_u.size();
+  auto rowPtr = [&](int v) { return image.data + static_cast<std::ptrdiff_t>(v) * image.stride_bytes; };
+
+  arena_->execute([&] {
+    // 1. Each grid row: column sums over its window rows, eq. 9 at the grid columns, then the row
+    //    interpolated horizontally.
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, chunks, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
+            ColumnSums& cs = ws.sums[chunk];
+            float* gmean = ws.grid_mean.data() + chunk * gcols * C;
+            float* gm4 = ws.grid_m4.data() + chunk * gcols * C;
+            const std::size_t g0 = chunk * kChunkRows, g1 = std::min(grid_rows, g0 + kChunkRows);
+            for (std::size_t g = g0; g < g1; ++g) {
+              const int v = ws.grid_v[g];
+              if (g == g0 || ws.grid_v[g - 1] >= v) {
+                cs.clear();
+                for (int r = std::max(0, v - h); r <= std::min(H - 1, v + h); ++r)
+                  updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
+                                rowPtr(r), nullptr, row_len);
+              } else {
+                // Move the window from the previous grid row: add and remove whole rows (or, when the
+                // windows do not overlap, rebuild it).
+                const int pv = ws.grid_v[g - 1];
+                if (v - pv >= K) {
+                  cs.clear();
+                  for (int r = std::max(0, v - h); r <= std::min(H - 1, v + h); ++r)
+                    updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad,
+                                  cs.c4.data() + pad, rowPtr(r), nullptr, row_len);
+                } else {
+                  for (int r = pv + 1; r <= v; ++r) {
+                    const int add = r + h, sub = r - h - 1;
+                    updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad,
+                                  cs.c4.data() + pad, add < H ? rowPtr(add) : nullptr,
+                                  sub >= 0 ? rowPtr(sub) : nullptr, row_len);
+                  }
+                }
+              }
+              const int rows_in = clippedCount(v, h, H);
+              for (std::size_t j = 0; j < gcols; ++j) {
+                const int u = ws.grid_u[j];
+                const std::size_t i = static_cast<std::size_t>(u) * C;
+                combineRun(K, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, C,
+                           i, i + C, static_cast<std::int64_t>(rows_in) * clippedCount(u, h, W), gmean, gm4,
+                           j * C);
+              }
+              float* rmean = ws.row_mean.data() + g * row_len;
+              float* rm4 = ws.row_m4.data() + g * row_len;
+              for (int u = 0; u < W; ++u) {
+                const std::size_t j = static_cast<std::size_t>(ws.left[u]);
+                const float t = ws.weight[u], s = 1.0f - t;
+                for (int c = 0; c < C; ++c) {
+                  const std::size_t a = j * C + c, b = a + C;
+                  rmean[static_cast<std::size_t>(u) * C + c] = gmean[a] * s + gmean[b] * t;
+                  rm4[static_cast<std::size_t>(u) * C + c] = gm4[a] * s + gm4[b] * t;
+                }
+              }
+            }
+          }
+        },
+        tbb::simple_partitioner());
+    // 2. Every row: the two grid rows around it blended.
+    const std::size_t bands = static_cast<std::size_t>((H + kBandRows - 1) / kBandRows);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, bands, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          std::size_t g = 0;
+          for (std::size_t b = range.begin(); b != range.end(); ++b) {
+            const int r0 = static_cast<int>(b) * kBandRows, r1 = std::min(H, r0 + kBandRows);
+            for (int v = r0; v < r1; ++v) {
+              while (g + 2 < ws.grid_v.size() && ws.grid_v[g + 1] <= v) ++g;
+              const int va = ws.grid_v[g], vb = ws.grid_v[g + 1];
+              const float t = vb > va ? static_cast<float>(v - va) / static_cast<float>(vb - va) : 0.0f;
+              const std::size_t o = static_cast<std::size_t>(v) * row_len;
+              blendRows(ws.row_mean.data() + g * row_len, ws.row_mean.data() + (g + 1) * row_len, t,
+                        out.mean.data() + o, row_len);
+              blendRows(ws.row_m4.data() + g * row_len, ws.row_m4.data() + (g + 1) * row_len, t,
+                        out.moment4.data() + o, row_len);
+            }
+          }
+        },
+        tbb::simple_partitioner());
+  });
+}
+
+MomentImage momentImageReference(const ImageView8& image, int window_px) {
+  checkView(image);
+  MomentImageOptions{window_px, 1, 1}.validate();
+  MomentImage out;
+  shape(out, image);
+  const int h = window_px / 2;
+  for (int v = 0; v < image.height; ++v)
+    for (int u = 0; u < image.width; ++u)
+      for (int c = 0; c < image.channels; ++c) {
+        std::int64_t n = 0, s1 = 0;
+        for (int y = std::max(0, v - h); y <= std::min(image.height - 1, v + h); ++y)
+          for (int x = std::max(0, u - h); x <= std::min(image.width - 1, u + h); ++x) {
+            s1 += image.data[y * image.stride_bytes + x * image.channels + c];
+            ++n;
+          }
+        // N^4 * sum (x - mean)^4 = sum (N x - S1)^4, in 128 bits; Q = that / N exactly.
+        unsigned __int128 sum = 0;
+        for (int y = std::max(0, v - h); y <= std::min(image.height - 1, v + h); ++y)
+          for (int x = std::max(0, u - h); x <= std::min(image.width - 1, u + h); ++x) {
+            const std::int64_t d = n * image.data[y * image.stride_bytes + x * image.channels + c] - s1;
+            const unsigned __int128 d2 = static_cast<unsigned __int128>(d * d);
+            sum += d2 * d2;
+          }
+        const auto q = static_cast<std::uint64_t>(sum / static_cast<unsigned __int128>(n));
+        const MomentValue m = momentFromSums(s1, q, n);
+        out.mean[out.index(u, v, c)] = m.mean;
+        out.moment4[out.index(u, v, c)] = m.moment4;
+      }
+  return out;
+}
+
+}  // namespace selfloc
