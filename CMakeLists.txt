@@ -29,6 +29,9 @@ find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
+# The floor camera (sensors/floorcam, sensors/sim/floorcam_render): images, contours, homographies.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(yaml-cpp REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

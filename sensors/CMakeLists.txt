@@ -5,9 +5,14 @@ add_library(selfloc_sensors
   laser/segment_extraction.cpp
   sim/floor_plan.cpp
   sim/laser_sim.cpp
+  floorcam/dynamic_threshold.cpp
+  floorcam/floor_analysis.cpp
+  floorcam/hsl.cpp
+  floorcam/opencv_moments.cpp
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
-target_link_libraries(selfloc_sensors PUBLIC selfloc::engine PRIVATE ZLIB::ZLIB)
+target_link_libraries(selfloc_sensors PUBLIC selfloc::engine ${OpenCV_LIBS} PRIVATE ZLIB::ZLIB yaml-cpp)
+target_include_directories(selfloc_sensors SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # PCL is slow to compile: it is confined to this one translation unit and its own target.
 if(SELFLOC_WITH_PCL AND NOT SELFLOC_UNIT_TESTS_ONLY)

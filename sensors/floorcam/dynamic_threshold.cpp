@@ -1,0 +1,157 @@
+#include "sensors/floorcam/dynamic_threshold.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace selfloc::floorcam {
+
+namespace {
+
+constexpr double kMadToSigma = 1.4826;
+
+double median(std::vector<float>& v) {
+  if (v.empty()) return 0.0;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double percentile(std::vector<float>& v, double p) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::ptrdiff_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[static_cast<std::size_t>(k)];
+}
+
+// Robust spread: 1.4826 times the median absolute deviation from `centre`.
+double spread(const std::vector<float>& v, double centre) {
+  std::vector<float> d(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) d[i] = static_cast<float>(std::abs(v[i] - centre));
+  return kMadToSigma * median(d);
+}
+
+float hueDistance(float a, float b) {
+  const float d = std::abs(a - b);
+  return std::min(d, 360.0f - d);
+}
+
+}  // namespace
+
+double LightnessSurface::at(double u, double v) const {
+  const double x = 2.0 * u / std::max(1, width - 1) - 1.0, y = 2.0 * v / std::max(1, height - 1) - 1.0;
+  return c[0] + c[1] * x + c[2] * y + c[3] * x * x + c[4] * x * y + c[5] * y * y;
+}
+
+FloorSample measureFloorSample(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, const MomentImage& moments,
+                               const cv::Rect& rect, const FloorThresholdOptions& options) {
+  std::vector<float> hv, sv, lv, mv[3];
+  const std::size_t n = static_cast<std::size_t>(rect.area());
+  hv.reserve(n);
+  sv.reserve(n);
+  lv.reserve(n);
+  double sin_sum = 0, cos_sum = 0;
+  for (int v = rect.y; v < rect.y + rect.height; ++v)
+    for (int u = rect.x; u < rect.x + rect.width; ++u) {
+      const float hh = h_deg.at<float>(v, u), ss = s.at<float>(v, u);
+      hv.push_back(hh);
+      sv.push_back(ss);
+      lv.push_back(l.at<float>(v, u));
+      sin_sum += ss * std::sin(hh * CV_PI / 180.0);
+      cos_sum += ss * std::cos(hh * CV_PI / 180.0);
+      for (int c = 0; c < 3; ++c) mv[c].push_back(moments.moment4[moments.index(u, v, c)]);
+    }
+  FloorSample f;
+  f.l = median(lv);
+  f.s = median(sv);
+  f.l_spread = spread(lv, f.l);
+  f.s_spread = spread(sv, f.s);
+  f.has_hue = f.s >= options.min_saturation_for_hue;
+  double h = std::atan2(sin_sum, cos_sum) * 180.0 / CV_PI;
+  if (h < 0) h += 360.0;
+  f.h_deg = h;
+  std::vector<float> dh;
+  for (std::size_t i = 0; i < hv.size(); ++i)
+    if (sv[i] >= options.min_saturation_for_hue) dh.push_back(hueDistance(hv[i], static_cast<float>(h)));
+  f.h_spread_deg = dh.empty() ? 0.0 : kMadToSigma * median(dh);
+  for (int c = 0; c < 3; ++c)
+    // A floor with no texture at all still has sensor noise; 1 grey level^4 keeps the ratio finite.
+    f.moment_max[c] = std::max(1.0, options.moment_gain * percentile(mv[c], options.moment_percentile));
+  return f;
+}
+
+void momentFilter(const MomentImage& moments, const FloorSample& sample, cv::Mat& fx) {
+  fx.create(moments.height, moments.width, CV_32F);
+  const float k0 = static_cast<float>(1.0 / sample.moment_max[0]), k1 = static_cast<float>(1.0 / sample.moment_max[1]),
+              k2 = static_cast<float>(1.0 / sample.moment_max[2]);
+  const float* m = moments.moment4.data();
+  for (int v = 0; v < moments.height; ++v) {
+    float* out = fx.ptr<float>(v);
+    const float* row = m + static_cast<std::size_t>(v) * moments.width * 3;
+    for (int u = 0; u < moments.width; ++u) {
+      const float r = std::min(row[3 * u] * k0, 1.0f) + std::min(row[3 * u + 1] * k1, 1.0f) +
+                      std::min(row[3 * u + 2] * k2, 1.0f);
+      out[u] = (3.0f - r) * (1.0f / 3.0f);  // eq. 10
+    }
+  }
+}
+
+void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, const cv::Mat& fx,
+                    const FloorSample& sample, const LightnessSurface& reference,
+                    const FloorThresholdOptions& o, cv::Mat& mask) {
+  mask.create(l.rows, l.cols, CV_8U);
+  const float l_st = static_cast<float>(o.l_static), l_dy = static_cast<float>(o.l_dynamic * sample.l_spread);
+  const float s_st = static_cast<float>(o.s_static), s_dy = static_cast<float>(o.s_dynamic * sample.s_spread);
+  const float h_st = static_cast<float>(o.h_static_deg), h_dy = static_cast<float>(o.h_dynamic * sample.h_spread_deg);
+  const float s_ref = static_cast<float>(sample.s), h_ref = static_cast<float>(sample.h_deg);
+  const float min_sat = static_cast<float>(o.min_saturation_for_hue), min_fx = static_cast<float>(o.min_filter);
+  const bool hue = sample.has_hue;
+  for (int v = 0; v < l.rows; ++v) {
+    const float *lp = l.ptr<float>(v), *sp = s.ptr<float>(v), *hp = h_deg.ptr<float>(v), *fp = fx.ptr<float>(v);
+    // The reference lightness along the row: a quadratic in u, evaluated incrementally would drift;
+    // evaluate per pixel (cheap next to the rest).
+    std::uint8_t* out = mask.ptr<std::uint8_t>(v);
+    for (int u = 0; u < l.cols; ++u) {
+      const float f = fp[u];
+      const float l_ref = static_cast<float>(reference.at(u, v));
+      bool free = f >= min_fx && std::abs(lp[u] - l_ref) <= l_st + l_dy * f &&
+                  std::abs(sp[u] - s_ref) <= s_st + s_dy * f;
+      if (free && hue && sp[u] >= min_sat) free = hueDistance(hp[u], h_ref) <= h_st + h_dy * f;
+      out[u] = free ? 255 : 0;
+    }
+  }
+}
+
+LightnessSurface fitLightness(const cv::Mat& l, const cv::Mat& mask, int stride, double fallback) {
+  LightnessSurface surf;
+  surf.width = l.cols;
+  surf.height = l.rows;
+  surf.c[0] = fallback;
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  std::size_t n = 0;
+  for (int v = 0; v < l.rows; v += stride) {
+    const float* lp = l.ptr<float>(v);
+    const std::uint8_t* mp = mask.ptr<std::uint8_t>(v);
+    const double y = 2.0 * v / std::max(1, l.rows - 1) - 1.0;
+    for (int u = 0; u < l.cols; u += stride) {
+      if (!mp[u]) continue;
+      const double x = 2.0 * u / std::max(1, l.cols - 1) - 1.0;
+      const Eigen::Matrix<double, 6, 1> phi(1.0, x, y, x * x, x * y, y * y);
+      A.selfadjointView<Eigen::Lower>().rankUpdate(phi);
+      b += phi * lp[u];
+      ++n;
+    }
+  }
+  if (n < 64) return surf;
+  A.triangularView<Eigen::StrictlyUpper>() = A.transpose();
+  // A little ridge keeps the surface flat where the free pixels do not constrain it (one corner only).
+  A.diagonal().tail<5>().array() += 1e-3 * static_cast<double>(n);
+  const Eigen::Matrix<double, 6, 1> c = A.ldlt().solve(b);
+  if (!c.allFinite()) return surf;
+  for (int i = 0; i < 6; ++i) surf.c[i] = c[i];
+  return surf;
+}
+
+}  // namespace selfloc::floorcam
