@@ -15,6 +15,7 @@ add_library(selfloc_robot
   progress.cpp
   relocalize_protocol.cpp
   trajectory.cpp
+  cli/bench_moments_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)

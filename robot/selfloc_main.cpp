@@ -12,6 +12,7 @@
 #include "engine/matcher.h"
 #include "robot/atomic_file.h"
 #include "robot/cli_args.h"
+#include "robot/cli/bench_moments_command.h"
 #include "robot/cli/command_group.h"
 #include "robot/integration_outputs.h"
 #include "robot/json_writer.h"
@@ -486,7 +487,12 @@ const Command kCommands[] = {
 
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
-    {nullptr, nullptr, nullptr},  // placeholder: a zero-length array is not C++
+    {"bench", "benchmarks of the parallel kernels: moments",
+     [](int argc, char** argv) -> int {
+       if (argc >= 2 && std::strcmp(argv[1], "moments") == 0) return cli::runBenchMoments(argc - 1, argv + 1);
+       std::fprintf(stderr, "usage: selfloc bench moments [--threads N] [--json FILE]\n");
+       return 2;
+     }},
 };
 
 void printUsage(std::FILE* f) {

@@ -25,6 +25,17 @@ namespace {
 constexpr int kCentre = 128;  // values are centred on this before their powers are summed
 constexpr int kBandRows = 48;  // rows per band of the dense kernel (a band re-sums window_px rows)
 
+// The rounding every implementation shares: mean = S1 * (1 / N), m4 = Q * (1 / N^4) (multiplications,
+// which vectorize well; the same operations everywhere, so the same bits).
+struct MomentScale {
+  float inv_n;
+  double inv_n4;
+};
+inline MomentScale momentScale(std::int64_t n) {
+  const double nd = static_cast<double>(n);
+  return {1.0f / static_cast<float>(n), 1.0 / (nd * nd * nd * nd)};
+}
+
 // Sliding column sums of the powers of one band: element pad + i is image column-channel i; the pads
 // stay zero, so a window reaching past the left or right border sums zeros there.
 struct ColumnSums {
@@ -81,30 +92,33 @@ void updateColumns(std::int32_t* __restrict c1, std::int32_t* __restrict c2, std
 }
 
 // Horizontal window sums of the column sums and eq. 9 for column-channels [i0, i1), all with N pixels
-// in their window. c* point at image column-channel 0 of the padded arrays; `step` = channels.
-template <int K>
+// in their window. c* point at image column-channel 0 of the padded arrays; C = channels, the distance
+// between horizontal neighbours. Outputs go to mean[out0 + i - i0], m4[...].
+template <int K, int C>
 inline __attribute__((always_inline)) void combineRunK(const std::int32_t* __restrict c1,
                                                        const std::int32_t* __restrict c2,
                                                        const std::int32_t* __restrict c3,
-                                                       const std::uint32_t* __restrict c4, std::ptrdiff_t step,
-                                                       std::size_t i0, std::size_t i1, std::int64_t n,
-                                                       float* __restrict mean, float* __restrict m4,
-                                                       std::size_t out0) {
+                                                       const std::uint32_t* __restrict c4, std::size_t i0,
+                                                       std::size_t i1, std::int64_t n, float* __restrict mean,
+                                                       float* __restrict m4) {
   constexpr int h = K / 2;
   const std::uint64_t n1 = static_cast<std::uint64_t>(n);
   const std::uint64_t k4n2 = 4 * n1 * n1, k6n = 6 * n1, n3 = n1 * n1 * n1;
   const std::int32_t centre_sum = kCentre * static_cast<std::int32_t>(n);
-  const float nf = static_cast<float>(n);
-  const double n4 = static_cast<double>(n1 * n1 * n1 * n1);
-  for (std::size_t i = i0; i < i1; ++i) {
+  const MomentScale scale = momentScale(n);
+  const std::size_t count = i1 - i0;
+  c1 += i0 - h * C;
+  c2 += i0 - h * C;
+  c3 += i0 - h * C;
+  c4 += i0 - h * C;
+  for (std::size_t i = 0; i < count; ++i) {
     std::int32_t s1 = 0, s2 = 0, s3 = 0;
     std::uint64_t s4 = 0;
-    for (int d = -h; d <= h; ++d) {
-      const std::ptrdiff_t j = static_cast<std::ptrdiff_t>(i) + d * step;
-      s1 += c1[j];
-      s2 += c2[j];
-      s3 += c3[j];
-      s4 += c4[j];
+    for (int d = 0; d < K; ++d) {
+      s1 += c1[i + d * C];
+      s2 += c2[i + d * C];
+      s3 += c3[i + d * C];
+      s4 += c4[i + d * C];
     }
     // Q = N^3 S4 - 4 N^2 S1 S3 + 6 N S1^2 S2 - 3 S1^4 in 64-bit modular arithmetic: every term is
     // formed exactly mod 2^64 and the true Q lies in [0, 2^63), so the result is exact.
@@ -113,19 +127,18 @@ inline __attribute__((always_inline)) void combineRunK(const std::int32_t* __res
     const std::uint64_t t112 = static_cast<std::uint64_t>(static_cast<std::int64_t>(a2) * s2);
     const std::uint64_t t1111 = static_cast<std::uint64_t>(static_cast<std::int64_t>(a2) * a2);
     const std::uint64_t q = n3 * s4 - k4n2 * t13 + k6n * t112 - 3 * t1111;
-    mean[i - i0 + out0] = static_cast<float>(s1 + centre_sum) / nf;
-    m4[i - i0 + out0] = static_cast<float>(static_cast<double>(static_cast<std::int64_t>(q)) / n4);
+    mean[i] = static_cast<float>(s1 + centre_sum) * scale.inv_n;
+    m4[i] = static_cast<float>(static_cast<double>(static_cast<std::int64_t>(q)) * scale.inv_n4);
   }
 }
 
-SELFLOC_VECTOR_CLONES
-void combineRun(int window, const std::int32_t* c1, const std::int32_t* c2, const std::int32_t* c3,
-                const std::uint32_t* c4, std::ptrdiff_t step, std::size_t i0, std::size_t i1, std::int64_t n,
-                float* mean, float* m4, std::size_t out0) {
+template <int C>
+inline __attribute__((always_inline)) void combineRunC(int window, const std::int32_t* c1, const std::int32_t* c2, const std::int32_t* c3,
+                 const std::uint32_t* c4, std::size_t i0, std::size_t i1, std::int64_t n, float* mean, float* m4) {
   switch (window) {
 #define SELFLOC_CASE(K) \
   case K:               \
-    return combineRunK<K>(c1, c2, c3, c4, step, i0, i1, n, mean, m4, out0);
+    return combineRunK<K, C>(c1, c2, c3, c4, i0, i1, n, mean, m4);
     SELFLOC_CASE(1)
     SELFLOC_CASE(3)
     SELFLOC_CASE(5)
@@ -138,12 +151,34 @@ void combineRun(int window, const std::int32_t* c1, const std::int32_t* c2, cons
   }
 }
 
+SELFLOC_VECTOR_CLONES
+void combineRun(int window, const std::int32_t* c1, const std::int32_t* c2, const std::int32_t* c3,
+                const std::uint32_t* c4, std::ptrdiff_t channels, std::size_t i0, std::size_t i1, std::int64_t n,
+                float* mean, float* m4, std::size_t out0) {
+  mean += out0;
+  m4 += out0;
+  switch (channels) {
+    case 1: return combineRunC<1>(window, c1, c2, c3, c4, i0, i1, n, mean, m4);
+    case 2: return combineRunC<2>(window, c1, c2, c3, c4, i0, i1, n, mean, m4);
+    case 3: return combineRunC<3>(window, c1, c2, c3, c4, i0, i1, n, mean, m4);
+    case 4: return combineRunC<4>(window, c1, c2, c3, c4, i0, i1, n, mean, m4);
+  }
+}
+
 // Bilinear blend out = a * (1 - t) + b * t for n values (t = 0 returns a exactly, t = 1 b).
 SELFLOC_VECTOR_CLONES
 void blendRows(const float* __restrict a, const float* __restrict b, float t, float* __restrict out,
                std::size_t n) {
   const float s = 1.0f - t;
   for (std::size_t i = 0; i < n; ++i) out[i] = a[i] * s + b[i] * t;
+}
+
+// Horizontal linear interpolation out[i] = src[ia[i]] * (1 - w[i]) + src[ib[i]] * w[i] (w = 0 at a
+// grid column: src exactly).
+SELFLOC_VECTOR_CLONES
+void interpolateRow(const float* __restrict src, const std::int32_t* __restrict ia, const std::int32_t* __restrict ib,
+                    const float* __restrict w, float* __restrict out, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = src[ia[i]] * (1.0f - w[i]) + src[ib[i]] * w[i];
 }
 
 int clippedCount(int i, int h, int size) { return std::min(size - 1, i + h) - std::max(0, i - h) + 1; }
@@ -169,13 +204,28 @@ void shape(MomentImage& out, const ImageView8& image) {
   if (out.moment4.size() != n) out.moment4.resize(n);
 }
 
+// Eq. 9 for every column of one row whose windows hold rows_in rows: runs of columns with the same
+// clipped window (the border columns one by one, the interior in one run).
+void combineRow(int window, const ColumnSums& cs, std::size_t pad, int width, int channels, int rows_in, float* mean,
+                float* m4) {
+  const int h = window / 2;
+  for (int u = 0; u < width;) {
+    const int cols_in = clippedCount(u, h, width);
+    int u_end = u + 1;
+    while (u_end < width && clippedCount(u_end, h, width) == cols_in) ++u_end;
+    combineRun(window, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, channels,
+               static_cast<std::size_t>(u) * channels, static_cast<std::size_t>(u_end) * channels,
+               static_cast<std::int64_t>(rows_in) * cols_in, mean, m4, static_cast<std::size_t>(u) * channels);
+    u = u_end;
+  }
+}
+
 }  // namespace
 
 MomentValue momentFromSums(std::int64_t s1, std::uint64_t q, std::int64_t n) {
-  const std::uint64_t n1 = static_cast<std::uint64_t>(n);
-  return {static_cast<float>(s1) / static_cast<float>(n),
-          static_cast<float>(static_cast<double>(static_cast<std::int64_t>(q)) /
-                             static_cast<double>(n1 * n1 * n1 * n1))};
+  const MomentScale scale = momentScale(n);
+  return {static_cast<float>(s1) * scale.inv_n,
+          static_cast<float>(static_cast<double>(static_cast<std::int64_t>(q)) * scale.inv_n4)};
 }
 
 void MomentImageOptions::validate() const {
@@ -192,10 +242,11 @@ struct MomentKernel::Workspace {
   std::size_t padded = 0;        // length of each column-sum array
   // Sparse: per grid row, the moments at every pixel of that row, horizontally interpolated.
   std::vector<float> row_mean, row_m4;
-  std::vector<float> grid_mean, grid_m4;  // per chunk: the values at the grid columns of one grid row
+  std::vector<float> chunk_mean, chunk_m4;  // per chunk: one grid row's moments at every column
   std::vector<int> grid_u, grid_v;
-  std::vector<int> left;      // per column: index of the grid column at or left of it
-  std::vector<float> weight;  // per column: bilinear weight of the grid column right of it
+  // Per column-channel of a row: where its left and right grid values are, and the right one's weight.
+  std::vector<std::int32_t> ia, ib;
+  std::vector<float> weight;
   int width = -1, height = -1, channels = -1;
 
   void prepare(const ImageView8& image, int window, int step, std::size_t slots) {
@@ -211,20 +262,27 @@ struct MomentKernel::Workspace {
       for (auto& s : sums) s.resize(padded);
       grid_u = gridCoordinates(width, step);
       grid_v = gridCoordinates(height, step);
-      left.assign(width, 0);
-      weight.assign(width, 0.0f);
+      const std::size_t row_values = static_cast<std::size_t>(width) * channels;
+      ia.assign(row_values, 0);
+      ib.assign(row_values, 0);
+      weight.assign(row_values, 0.0f);
       for (std::size_t j = 0; j + 1 < grid_u.size(); ++j)
         for (int u = grid_u[j]; u <= grid_u[j + 1]; ++u) {
           if (u == grid_u[j + 1] && j + 2 < grid_u.size()) break;  // the next interval starts here
-          left[u] = static_cast<int>(j);
           const int span = grid_u[j + 1] - grid_u[j];
-          weight[u] = span > 0 ? static_cast<float>(u - grid_u[j]) / static_cast<float>(span) : 0.0f;
+          const float t = span > 0 ? static_cast<float>(u - grid_u[j]) / static_cast<float>(span) : 0.0f;
+          for (int c = 0; c < channels; ++c) {
+            const std::size_t i = static_cast<std::size_t>(u) * channels + c;
+            ia[i] = grid_u[j] * channels + c;
+            ib[i] = grid_u[j + 1] * channels + c;
+            weight[i] = t;
+          }
         }
       const std::size_t row = static_cast<std::size_t>(width) * channels;
       row_mean.assign(grid_v.size() * row, 0.0f);
       row_m4.assign(grid_v.size() * row, 0.0f);
-      grid_mean.assign(std::max(sums.size(), slots) * grid_u.size() * channels, 0.0f);
-      grid_m4.assign(grid_mean.size(), 0.0f);
+      chunk_mean.assign(std::max(sums.size(), slots) * row, 0.0f);
+      chunk_m4.assign(chunk_mean.size(), 0.0f);
     }
   }
 };
@@ -275,16 +333,7 @@ void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
               const int rows_in = clippedCount(v, h, H);
               float* mean = out.mean.data() + static_cast<std::size_t>(v) * row_len;
               float* m4 = out.moment4.data() + static_cast<std::size_t>(v) * row_len;
-              // Runs of columns with the same clipped window (the border columns one by one).
-              for (int u = 0; u < W;) {
-                const int cols_in = clippedCount(u, h, W);
-                int u_end = u + 1;
-                while (u_end < W && clippedCount(u_end, h, W) == cols_in) ++u_end;
-                combineRun(K, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, C,
-                           static_cast<std::size_t>(u) * C, static_cast<std::size_t>(u_end) * C,
-                           static_cast<std::int64_t>(rows_in) * cols_in, mean, m4, static_cast<std::size_t>(u) * C);
-                u = u_end;
-              }
+              combineRow(K, cs, pad, W, C, rows_in, mean, m4);
               if (v + 1 < r1) {
                 const int add = v + h + 1, sub = v - h;
                 updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
@@ -310,7 +359,6 @@ void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
   Workspace& ws = *ws_;
   const std::size_t row_len = static_cast<std::size_t>(W) * C;
   const std::size_t pad = static_cast<std::size_t>(h) * C;
-  const std::size_t gcols = ws.grid_u.size();
   auto rowPtr = [&](int v) { return image.data + static_cast<std::ptrdiff_t>(v) * image.stride_bytes; };
 
   arena_->execute([&] {
@@ -321,8 +369,6 @@ void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
             ColumnSums& cs = ws.sums[chunk];
-            float* gmean = ws.grid_mean.data() + chunk * gcols * C;
-            float* gm4 = ws.grid_m4.data() + chunk * gcols * C;
             const std::size_t g0 = chunk * kChunkRows, g1 = std::min(grid_rows, g0 + kChunkRows);
             for (std::size_t g = g0; g < g1; ++g) {
               const int v = ws.grid_v[g];
@@ -349,25 +395,13 @@ void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
                   }
                 }
               }
-              const int rows_in = clippedCount(v, h, H);
-              for (std::size_t j = 0; j < gcols; ++j) {
-                const int u = ws.grid_u[j];
-                const std::size_t i = static_cast<std::size_t>(u) * C;
-                combineRun(K, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, C,
-                           i, i + C, static_cast<std::int64_t>(rows_in) * clippedCount(u, h, W), gmean, gm4,
-                           j * C);
-              }
-              float* rmean = ws.row_mean.data() + g * row_len;
-              float* rm4 = ws.row_m4.data() + g * row_len;
-              for (int u = 0; u < W; ++u) {
-                const std::size_t j = static_cast<std::size_t>(ws.left[u]);
-                const float t = ws.weight[u], s = 1.0f - t;
-                for (int c = 0; c < C; ++c) {
-                  const std::size_t a = j * C + c, b = a + C;
-                  rmean[static_cast<std::size_t>(u) * C + c] = gmean[a] * s + gmean[b] * t;
-                  rm4[static_cast<std::size_t>(u) * C + c] = gm4[a] * s + gm4[b] * t;
-                }
-              }
+              float* cmean = ws.chunk_mean.data() + chunk * row_len;
+              float* cm4 = ws.chunk_m4.data() + chunk * row_len;
+              combineRow(K, cs, pad, W, C, clippedCount(v, h, H), cmean, cm4);
+              interpolateRow(cmean, ws.ia.data(), ws.ib.data(), ws.weight.data(), ws.row_mean.data() + g * row_len,
+                             row_len);
+              interpolateRow(cm4, ws.ia.data(), ws.ib.data(), ws.weight.data(), ws.row_m4.data() + g * row_len,
+                             row_len);
             }
           }
         },

@@ -64,7 +64,8 @@ struct MomentImage {
   }
 };
 
-// The rounding shared by every implementation: mean = S1 / N and m4 = Q / N^4 (Q as above, exact).
+// The rounding shared by every implementation: mean = S1 * (1 / N) and m4 = Q * (1 / N^4) (Q as above,
+// exact; float and double reciprocals).
 struct MomentValue {
   float mean;
   float moment4;

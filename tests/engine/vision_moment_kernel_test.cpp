@@ -88,7 +88,7 @@ TEST(MomentKernel, KnownValues) {
   MomentImage out;
   kernel.dense(fv, out);
   for (std::size_t i = 0; i < out.mean.size(); ++i) {
-    ASSERT_EQ(out.mean[i], 77.0f);
+    ASSERT_FLOAT_EQ(out.mean[i], 77.0f);
     ASSERT_EQ(out.moment4[i], 0.0f);
   }
   // Vertical stripes 0 / 200 of width 1, window 3, one channel: an interior window holds 6 of one
