@@ -16,6 +16,8 @@ add_library(selfloc_robot
   relocalize_protocol.cpp
   trajectory.cpp
   cli/bench_moments_command.cpp
+  cli/floorcam_command.cpp
+  cli/floorcam_analysis_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)

@@ -14,6 +14,7 @@
 #include "robot/cli_args.h"
 #include "robot/cli/bench_moments_command.h"
 #include "robot/cli/command_group.h"
+#include "robot/cli/floorcam_command.h"
 #include "robot/integration_outputs.h"
 #include "robot/json_writer.h"
 #include "robot/map_io.h"
@@ -493,6 +494,7 @@ const cli::CommandGroup kGroups[] = {
        std::fprintf(stderr, "usage: selfloc bench moments [--threads N] [--json FILE]\n");
        return 2;
      }},
+    {"floorcam", "floor camera: calibrate, simulate (paper section 2)", cli::runFloorcamCommand},
 };
 
 void printUsage(std::FILE* f) {

@@ -9,6 +9,14 @@ add_library(selfloc_sensors
   floorcam/floor_analysis.cpp
   floorcam/hsl.cpp
   floorcam/opencv_moments.cpp
+  floorcam/floor_mapping.cpp
+  floorcam/free_floor_polygon.cpp
+  sim/floorcam_render.cpp
+  floorcam/calibration.cpp
+  floorcam/calibration_io.cpp
+  floorcam/homography_estimation.cpp
+  floorcam/image_io.cpp
+  floorcam/square_detection.cpp
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
 target_link_libraries(selfloc_sensors PUBLIC selfloc::engine ${OpenCV_LIBS} PRIVATE ZLIB::ZLIB yaml-cpp)
