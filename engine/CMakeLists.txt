@@ -33,6 +33,7 @@ add_library(selfloc_engine
   cooperative/measurements.cpp
   cooperative/centralized_filter.cpp
   cooperative/distributed_filter.cpp
+  vision/moment_image.cpp
   vision/floor_projection.cpp
   vision/floor_calibration_error.cpp
 )

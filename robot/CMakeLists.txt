@@ -22,7 +22,9 @@ add_library(selfloc_robot
   exploration/plan_picture.cpp
   exploration/generated_map.cpp
   cli/plan_command.cpp
+  cli/bench_moments_command.cpp
   cli/floorcam_command.cpp
+  cli/floorcam_analysis_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 

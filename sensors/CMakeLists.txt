@@ -6,6 +6,12 @@ add_library(selfloc_sensors
   laser/odometry.cpp
   sim/floor_plan.cpp
   sim/laser_sim.cpp
+  floorcam/dynamic_threshold.cpp
+  floorcam/floor_analysis.cpp
+  floorcam/hsl.cpp
+  floorcam/opencv_moments.cpp
+  floorcam/floor_mapping.cpp
+  floorcam/free_floor_polygon.cpp
   sim/floorcam_render.cpp
   floorcam/calibration.cpp
   floorcam/calibration_io.cpp

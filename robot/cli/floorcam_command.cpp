@@ -29,7 +29,7 @@ namespace {
 // in robot/CMakeLists.txt.
 const FloorcamRegistrar kFloorcamSubcommands[] = {
     addFloorcamCalibrationCommands,
-    // addFloorcamAnalysisCommands,
+    addFloorcamAnalysisCommands,
 };
 
 std::string fmtNum(double v, int digits = 4) {
