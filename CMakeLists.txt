@@ -29,6 +29,12 @@ find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
+# The omnidirectional camera (issue 13): images, MIRROR.yaml, JSON, CLI.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

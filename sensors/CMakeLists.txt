@@ -5,9 +5,16 @@ add_library(selfloc_sensors
   laser/segment_extraction.cpp
   sim/floor_plan.cpp
   sim/laser_sim.cpp
+  omni/mirror_model.cpp
+  omni/panorama.cpp
+  sim/omni_plan.cpp
+  sim/omni_render.cpp
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
 target_link_libraries(selfloc_sensors PUBLIC selfloc::engine PRIVATE ZLIB::ZLIB)
+# omni/ and sim/omni_render: OpenCV in their headers (images), yaml-cpp and fmt inside.
+target_link_libraries(selfloc_sensors PUBLIC opencv_core opencv_imgproc PRIVATE yaml-cpp fmt::fmt)
+target_include_directories(selfloc_sensors SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # PCL is slow to compile: it is confined to this one translation unit and its own target.
 if(SELFLOC_WITH_PCL AND NOT SELFLOC_UNIT_TESTS_ONLY)

@@ -1,0 +1,59 @@
+#pragma once
+// Vertical edges of the environment seen by the omnidirectional sensor (paper section 3.2): each images
+// as a radial line (CAMERA.md step 2), so in the panorama (sensors/omni/panorama.h) it is a run along
+// one azimuth row of the azimuthal gradient. The azimuth is refined below the row spacing by fitting the
+// line: a sub-row peak of the gradient profile at every radius of the run, averaged; the floor contact is
+// the run's end nearest the centre on a floor-imaging part of the mirror, refined on the image to a
+// fraction of a pixel by locating the floor/wall boundary on both sides of the line, and mapped to a
+// distance through the mirror model.
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "sensors/omni/mirror_model.h"
+#include "sensors/omni/panorama.h"
+
+namespace selfloc::omni {
+
+struct RadialEdgeOptions {
+  PanoramaOptions panorama;
+  double min_run_px = 7.0;             // shortest radial run of gradient that makes an edge
+  double max_gap_px = 2.0;             // weak samples bridged inside a run
+  double noise_factor = 2.5;           // gradient threshold = this x the robust noise of the gradient ...
+  double min_threshold = 8.0;          // ... and at least this (Sobel units: 4 x grey levels of a step)
+  double suppression_deg = 0.6;        // non-maximum suppression across azimuth
+  double contact_search_px = 3.0;      // the floor/wall boundary is looked for this far about the run's end
+  double blind_margin_px = 1.5;        // an end this close to a part boundary (the junction) is no contact
+  void validate() const;               // throws InvalidArgument naming the field
+};
+
+struct RadialEdge {
+  double azimuth_rad = 0.0;            // robot frame, (-pi, pi]
+  std::optional<double> distance_m;    // the floor contact's distance from the axis; nullopt: not imaged
+  double strength = 0.0;               // mean contrast (grey levels) x sqrt(run length / 10 px)
+  double contact_rho_px = 0.0;         // image radius of the run's inner end (refined)
+  double outer_rho_px = 0.0;           // image radius of its outer end
+  int sign = 0;                        // +1: brighter counter-clockwise of the line
+};
+
+// Built once per sensor: the panorama maps and the floor bands.
+class RadialEdgeDetector {
+ public:
+  explicit RadialEdgeDetector(const OmniSensor& sensor, const RadialEdgeOptions& options = {});
+
+  // `image`: 8-bit BGR or grey of the sensor's size (else InvalidArgument). Edges by azimuth.
+  std::vector<RadialEdge> detect(const cv::Mat& image) const;
+
+  const OmniSensor& sensor() const { return sensor_; }
+  const Panorama& panorama() const { return pano_; }
+
+ private:
+  OmniSensor sensor_;
+  RadialEdgeOptions options_;
+  Panorama pano_;
+  std::vector<FloorBand> bands_;
+  std::optional<double> junction_px_;
+};
+
+}  // namespace selfloc::omni
