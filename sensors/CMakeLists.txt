@@ -7,6 +7,8 @@ add_library(selfloc_sensors
   sim/laser_sim.cpp
   omni/mirror_model.cpp
   omni/panorama.cpp
+  omni/radial_edges.cpp
+  omni/edge_scoring.cpp
   sim/omni_plan.cpp
   sim/omni_render.cpp
 )

@@ -11,7 +11,7 @@ namespace selfloc::omni {
 struct PanoramaOptions {
   double azimuth_step_deg = 0.25;  // row spacing; 0.25 deg is about 1 px of arc at the rim of a 230 px mirror
   double radius_step_px = 1.0;     // column spacing
-  double inner_radius_px = 3.0;    // the first column (the azimuth is ill-defined at the centre)
+  double inner_radius_px = 10.0;   // the first column (the azimuth is ill-defined near the centre)
   double rim_margin_px = 1.0;      // the last column stays this far inside the rim's image
   int pad_rows = 8;                // rows repeated on both ends so filters need no wrap-around
   void validate() const;           // throws InvalidArgument naming the field

@@ -18,12 +18,15 @@ namespace selfloc::omni {
 
 struct RadialEdgeOptions {
   PanoramaOptions panorama;
-  double min_run_px = 7.0;             // shortest radial run of gradient that makes an edge
+  double min_run_px = 8.0;             // shortest radial run of gradient that makes an edge
   double max_gap_px = 2.0;             // weak samples bridged inside a run
-  double noise_factor = 2.5;           // gradient threshold = this x the robust noise of the gradient ...
-  double min_threshold = 8.0;          // ... and at least this (Sobel units: 4 x grey levels of a step)
+  double hysteresis = 0.5;             // a run extends over samples above this share of the threshold
+  double max_drift_rows = 1.5;         // a line drifting more rows than this over its run is not radial
+  double noise_factor = 3.0;           // gradient threshold = this x the robust noise of its radius ...
+  double min_contrast = 5.0;           // ... and at least this step, grey levels
   double suppression_deg = 0.6;        // non-maximum suppression across azimuth
-  double contact_search_px = 3.0;      // the floor/wall boundary is looked for this far about the run's end
+  double contact_search_px = 4.0;      // the floor/wall boundary is looked for this far out of the run's
+                                       // end (half as far in)
   double blind_margin_px = 1.5;        // an end this close to a part boundary (the junction) is no contact
   void validate() const;               // throws InvalidArgument naming the field
 };

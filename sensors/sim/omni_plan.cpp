@@ -1,10 +1,13 @@
 #include "sensors/sim/omni_plan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "engine/error.h"
+#include <numbers>
 
 namespace selfloc::sim {
 namespace {
@@ -152,6 +155,38 @@ std::string formatOmniPlan(const OmniPlan& p) {
   }
   for (const auto& w : p.waypoints) out << "waypoint " << w.x() << " " << w.y() << "\n";
   return out.str();
+}
+
+std::vector<Pose2> randomFreePoses(const OmniPlan& plan, int count, std::uint64_t seed, double clearance_m) {
+  Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
+  auto grow = [&](const Vec2& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  };
+  for (const auto& w : plan.walls) grow(w.a), grow(w.b);
+  for (const auto& b : plan.blocks) grow(b.lo), grow(b.hi);
+  auto segDist = [](const Vec2& p, const Vec2& a, const Vec2& b) {
+    const Vec2 e = b - a;
+    const double t = std::clamp((p - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    return (a + t * e - p).norm();
+  };
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), ut(-std::numbers::pi, std::numbers::pi);
+  std::vector<Pose2> poses;
+  for (long tries = 0; static_cast<int>(poses.size()) < count; ++tries) {
+    if (tries > 100000L * (count + 1)) throw InvalidArgument("randomFreePoses: the plan leaves no free room");
+    const Vec2 p(ux(rng), uy(rng));
+    const double th = ut(rng);
+    bool free = true;
+    for (const auto& w : plan.walls) free = free && segDist(p, w.a, w.b) >= clearance_m;
+    for (const auto& b : plan.blocks) {
+      if (b.z_bottom_m > 0.0) continue;
+      const Vec2 q = p.cwiseMax(b.lo).cwiseMin(b.hi);
+      free = free && (q - p).norm() >= clearance_m;
+    }
+    if (free) poses.emplace_back(p.x(), p.y(), th);
+  }
+  return poses;
 }
 
 OmniPlan twoRoomOmniPlan() {

@@ -9,6 +9,7 @@
 //                                         Z_BOTTOM (default 0) to the ceiling: a pillar, or a lintel
 //   waypoint X Y                          the simulated drive's route, in order
 // A door frame is the gap between two blocks of a thick wall with a lintel block over it.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,11 @@ struct OmniPlan {
 OmniPlan parseOmniPlan(const std::string& text, const std::string& name = "<omni plan>");
 OmniPlan readOmniPlan(const std::string& path);
 std::string formatOmniPlan(const OmniPlan& plan);
+
+// `count` poses drawn uniformly (position in the plan's bounding box, heading in (-pi, pi]) at least
+// `clearance_m` from every wall and block; deterministic in `seed`. Throws InvalidArgument when the plan
+// leaves no room.
+std::vector<Pose2> randomFreePoses(const OmniPlan& plan, int count, std::uint64_t seed, double clearance_m = 0.4);
 
 // The built-in plan: two rooms (5 x 4 m each) joined by a 0.1 m thick wall with two doors, a pillar in
 // each room, and a route that leaves the first room through one door and returns through the other.

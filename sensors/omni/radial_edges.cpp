@@ -1,0 +1,339 @@
+#include "sensors/omni/radial_edges.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include <opencv2/imgproc.hpp>
+
+#include "engine/error.h"
+#include "engine/pose2.h"
+
+namespace selfloc::omni {
+namespace {
+
+struct Run {
+  int start = 0, end = -1;  // columns, inclusive
+  int sign = 0;
+  double sum = 0.0;
+  int length() const { return end - start + 1; }
+};
+
+// Runs of one sign of the azimuthal gradient along one panorama row: samples above `low` of one sign,
+// gaps of at most `max_gap` weak samples bridged; `strong` counts the samples above `high` (hysteresis:
+// a run is an edge only with enough strong samples, but it extends over the weaker ones).
+struct HRun : Run {
+  int strong = 0;
+};
+
+void rowRuns(const float* g, const float* high, float low_factor, int n, int max_gap, std::vector<HRun>& runs) {
+  runs.clear();
+  HRun cur;
+  bool open = false;
+  for (int i = 0; i < n; ++i) {
+    const float v = g[i];
+    const int s = v > 0 ? 1 : -1;
+    const bool above = std::abs(v) >= low_factor * high[i];
+    if (open && (i - cur.end > max_gap + 1 || (above && s != cur.sign))) {
+      runs.push_back(cur);
+      open = false;
+    }
+    if (!above) continue;
+    if (!open) {
+      cur = HRun{};
+      cur.start = cur.end = i;
+      cur.sign = s;
+      open = true;
+    }
+    cur.end = i;
+    cur.sum += std::abs(v);
+    cur.strong += std::abs(v) >= high[i];
+  }
+  if (open) runs.push_back(cur);
+}
+
+float sampleBilinear(const cv::Mat& img, double u, double v) {
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= img.cols || y0 + 1 >= img.rows) return -1.0f;
+  const float fx = static_cast<float>(u - x0), fy = static_cast<float>(v - y0);
+  const std::uint8_t* r0 = img.ptr<std::uint8_t>(y0);
+  const std::uint8_t* r1 = img.ptr<std::uint8_t>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
+
+// Where, along the radial line at `azimuth`, the grey level steps most (the floor meeting a wall), within
+// [lo, hi]; averaged over three samples 0.5 px apart across the line. Returns false without a step of
+// at least `min_step` grey levels.
+bool radialStep(const cv::Mat& grey, const OmniCamera& cam, double azimuth, double lo, double hi,
+                double min_step, double& where, double& magnitude) {
+  constexpr double kStep = 0.25;
+  const int n = static_cast<int>((hi - lo) / kStep) + 5;  // samples lo - 2 step ... hi + 2 step
+  std::vector<float> prof(n);
+  const double s = std::sin(azimuth), c = std::cos(azimuth);
+  for (int k = 0; k < n; ++k) {
+    const double rho = lo + (k - 2) * kStep;
+    float acc = 0.0f;
+    for (int t = -1; t <= 1; ++t) {
+      const double u = cam.u0_px + rho * s + 0.5 * t * c, v = cam.v0_px - rho * c + 0.5 * t * s;
+      const float g = sampleBilinear(grey, u, v);
+      if (g < 0.0f) return false;
+      acc += g;
+    }
+    prof[k] = acc / 3.0f;
+  }
+  // d[k] = I(rho + 0.5) - I(rho - 0.5) at rho = lo + (k - 2) step.
+  int best = -1;
+  double best_v = 0.0;
+  std::vector<double> d(n, 0.0);
+  for (int k = 2; k < n - 2; ++k) {
+    d[k] = prof[k + 2] - prof[k - 2];
+    if (std::abs(d[k]) > best_v) {
+      best_v = std::abs(d[k]);
+      best = k;
+    }
+  }
+  if (best < 0 || best_v < min_step) return false;
+  double off = 0.0;
+  if (best > 2 && best < n - 3) {
+    const double a = std::abs(d[best - 1]), b = std::abs(d[best]), e = std::abs(d[best + 1]);
+    const double den = a - 2 * b + e;
+    if (den < 0.0) off = std::clamp(0.5 * (a - e) / den, -0.5, 0.5);
+  }
+  where = lo + (best - 2 + off) * kStep;
+  magnitude = best_v;
+  return true;
+}
+
+}  // namespace
+
+void RadialEdgeOptions::validate() const {
+  panorama.validate();
+  if (!(min_run_px >= 2.0)) throw InvalidArgument("radial edges min_run_px must be >= 2");
+  if (!(max_gap_px >= 0.0)) throw InvalidArgument("radial edges max_gap_px must be >= 0");
+  if (!(hysteresis > 0.0 && hysteresis <= 1.0)) throw InvalidArgument("radial edges hysteresis must lie in (0, 1]");
+  if (!(max_drift_rows > 0.0)) throw InvalidArgument("radial edges max_drift_rows must be > 0");
+  if (!(noise_factor > 0.0)) throw InvalidArgument("radial edges noise_factor must be > 0");
+  if (!(min_contrast > 0.0)) throw InvalidArgument("radial edges min_contrast must be > 0");
+  if (!(suppression_deg > 0.0 && suppression_deg < 10.0))
+    throw InvalidArgument("radial edges suppression_deg must lie in (0, 10)");
+  if (!(contact_search_px > 0.0)) throw InvalidArgument("radial edges contact_search_px must be > 0");
+  if (!(blind_margin_px >= 0.0)) throw InvalidArgument("radial edges blind_margin_px must be >= 0");
+}
+
+RadialEdgeDetector::RadialEdgeDetector(const OmniSensor& sensor, const RadialEdgeOptions& options)
+    : sensor_(sensor), options_(options) {
+  sensor_.validate();
+  options_.validate();
+  pano_ = makePanorama(sensor_, options_.panorama);
+  bands_ = floorBands(sensor_);
+  junction_px_ = junctionImageRadius(sensor_);
+}
+
+std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
+  checkImageSize(sensor_, image.cols, image.rows, "the image");
+  cv::Mat grey;
+  if (image.type() == CV_8UC3) {
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  } else if (image.type() == CV_8UC1) {
+    grey = image;
+  } else {
+    throw InvalidArgument("radial edges: the image must be 8-bit BGR or grey");
+  }
+  cv::Mat pano, sobel, grad;
+  unwrapPanorama(pano_, grey, pano);
+  // The azimuthal derivative, smoothed along the radius: the column filter of the panorama.
+  cv::Sobel(pano, sobel, CV_32F, 0, 1, 3);
+  // In grey levels of contrast: a step blurred over ~1.2 px gives 4 C min(1, 2 a / 1.2), a the rows' arc.
+  const int rows = pano_.rows(), cols = pano_.radius_count;
+  cv::Mat gain(1, cols, CV_32F);
+  for (int i = 0; i < cols; ++i) {
+    const double arc = pano_.radiusOfColumn(i) * pano_.azimuth_step_rad;
+    gain.at<float>(0, i) = static_cast<float>(1.0 / (4.0 * std::min(1.0, 2.0 * arc / 1.2)));
+  }
+  grad.create(rows, cols, CV_32F);
+  for (int j = 0; j < rows; ++j) cv::multiply(sobel.row(j), gain, grad.row(j));
+
+  // The noise of every column: the median |G| over the azimuths (edges are a small share of them).
+  std::vector<float> threshold(cols), col;
+  const int stride = 3;
+  col.reserve(pano_.azimuth_count / stride + 1);
+  double sigma_sum = 0.0;
+  for (int i = 0; i < cols; ++i) {
+    col.clear();
+    for (int j = pano_.pad_rows; j < pano_.pad_rows + pano_.azimuth_count; j += stride)
+      col.push_back(std::abs(grad.at<float>(j, i)));
+    std::nth_element(col.begin(), col.begin() + col.size() / 2, col.end());
+    const double sigma = col[col.size() / 2] / 0.6745;
+    sigma_sum += sigma;
+    threshold[i] = static_cast<float>(std::max(options_.min_contrast, options_.noise_factor * sigma));
+  }
+  const double sigma = sigma_sum / cols;
+  const int max_gap = static_cast<int>(std::lround(options_.max_gap_px / pano_.radius_step_px));
+  const int min_run = static_cast<int>(std::ceil(options_.min_run_px / pano_.radius_step_px));
+
+  // The best run of every row, extended inward over runs that nearly touch it (a seam, a sign change
+  // where the edge's far side changes).
+  std::vector<Run> best(rows);
+  std::vector<double> score(rows, 0.0);
+  std::vector<HRun> runs;
+  for (int j = 0; j < rows; ++j) {
+    rowRuns(grad.ptr<float>(j), threshold.data(), static_cast<float>(options_.hysteresis), cols, max_gap, runs);
+    int b = -1;
+    for (int k = 0; k < static_cast<int>(runs.size()); ++k)
+      if (runs[k].strong >= min_run && (b < 0 || runs[k].sum > runs[b].sum)) b = k;
+    if (b < 0) continue;
+    Run r = runs[b];
+    for (int k = b - 1; k >= 0; --k) {
+      if (r.start - runs[k].end > max_gap + 2 || runs[k].length() < 3) break;
+      r.start = runs[k].start;
+    }
+    best[j] = r;
+    score[j] = r.sum;
+  }
+
+  const int w = std::max(1, static_cast<int>(std::lround(degToRad(options_.suppression_deg) / pano_.azimuth_step_rad)));
+  const double min_step = std::max(0.5 * options_.min_contrast, 3.0 * sigma);
+  std::vector<RadialEdge> edges;
+  for (int j = pano_.pad_rows; j < pano_.pad_rows + pano_.azimuth_count; ++j) {
+    if (score[j] <= 0.0) continue;
+    bool peak = true;
+    for (int k = 1; k <= w && peak; ++k) {
+      const int a = std::max(0, j - k), c = std::min(rows - 1, j + k);
+      if (score[a] >= score[j] || score[c] > score[j]) peak = false;
+    }
+    if (!peak) continue;
+    const Run& run = best[j];
+
+    // Fit the line: the sub-row peak of |G| at every radius of the run, averaged (robustly).
+    std::vector<std::pair<double, double>> rows_w;  // (row, weight)
+    std::vector<int> cols_of;
+    for (int i = run.start; i <= run.end; ++i) {
+      int rm = -1;
+      double vm = 0.0;
+      for (int r = j - 2; r <= j + 2; ++r) {
+        if (r < 1 || r >= rows - 1) continue;
+        const double v = run.sign * grad.at<float>(r, i);
+        if (v > vm) {
+          vm = v;
+          rm = r;
+        }
+      }
+      if (rm < 0 || vm < options_.hysteresis * threshold[i]) continue;
+      const double a = std::max(0.0, run.sign * static_cast<double>(grad.at<float>(rm - 1, i)));
+      const double c = std::max(0.0, run.sign * static_cast<double>(grad.at<float>(rm + 1, i)));
+      const double den = a - 2 * vm + c;
+      const double off = den < 0.0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
+      rows_w.emplace_back(rm + off, vm);
+      cols_of.push_back(i);
+    }
+    if (rows_w.size() < 3) continue;
+    std::vector<std::pair<double, double>> sorted = rows_w;
+    std::sort(sorted.begin(), sorted.end());
+    double half = 0.0, wsum = 0.0;
+    for (const auto& p : sorted) half += p.second;
+    double med = sorted.front().first;
+    for (const auto& p : sorted) {
+      wsum += p.second;
+      if (wsum >= 0.5 * half) {
+        med = p.first;
+        break;
+      }
+    }
+    // A radial line keeps its row; a slanted line (the base of a nearby wall) drifts across rows.
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (std::size_t k = 0; k < rows_w.size(); ++k) {
+      if (std::abs(rows_w[k].first - med) > 1.5) continue;
+      const double wgt = rows_w[k].second, x = cols_of[k], y = rows_w[k].first;
+      sw += wgt;
+      sx += wgt * x;
+      sy += wgt * y;
+      sxx += wgt * x * x;
+      sxy += wgt * x * y;
+    }
+    const double var = sxx * sw - sx * sx;
+    const double slope = var > 1e-12 ? (sxy * sw - sx * sy) / var : 0.0;
+    if (std::abs(slope) * (run.end - run.start + 1) > options_.max_drift_rows) continue;
+    double num = 0.0, den = 0.0;
+    for (const auto& p : rows_w)
+      if (std::abs(p.first - med) <= 0.75) {
+        num += p.first * p.second;
+        den += p.second;
+      }
+    const double row = num / den;
+
+    RadialEdge e;
+    e.azimuth_rad = pano_.azimuthOfRow(row);
+    e.sign = run.sign;
+    e.outer_rho_px = pano_.radiusOfColumn(run.end);
+    const double mean_g = run.sum / run.length();
+    e.strength = mean_g * std::sqrt(run.length() * pano_.radius_step_px / 10.0);
+
+    // The floor contact: where the floor meets the walls on either side of the line, extrapolated to the
+    // line itself; the nearest of the two sides (a far side seen past an occluding edge meets the floor
+    // further out).
+    const double coarse = pano_.radiusOfColumn(run.start);
+    double contact = coarse;
+    double best_side = 1e9;
+    const double S = options_.contact_search_px;
+    for (int side = -1; side <= 1; side += 2) {
+      double sx = 0, sy = 0, sxx = 0, sxy = 0;
+      int m = 0;
+      std::vector<std::pair<double, double>> pts;
+      // Follow the floor/wall boundary away from the line: it may run inward or outward steeply.
+      double expect = coarse, lo_w = coarse - S, hi_w = coarse + S, prev_da = 0.0, prev_r = coarse;
+      for (int k = 0; k < 4; ++k) {
+        const double arc = 2.0 + k;
+        const double da = side * arc / std::max(coarse, 4.0);
+        if (pts.size() >= 2) {
+          const double sl = (pts.back().second - pts[pts.size() - 2].second) / (pts.back().first - pts[pts.size() - 2].first);
+          expect = prev_r + sl * (da - prev_da);
+          lo_w = expect - 1.5;
+          hi_w = expect + 1.5;
+        } else if (pts.size() == 1) {
+          lo_w = prev_r - 2.5;
+          hi_w = prev_r + 2.5;
+        }
+        double where = 0.0, mag = 0.0;
+        if (!radialStep(grey, sensor_.camera, e.azimuth_rad + da, lo_w, hi_w, min_step, where, mag))
+          continue;
+        pts.emplace_back(da, where);
+        prev_da = da;
+        prev_r = where;
+        sx += da;
+        sy += where;
+        sxx += da * da;
+        sxy += da * where;
+        ++m;
+      }
+      if (m < 2) continue;
+      const double det = m * sxx - sx * sx;
+      if (std::abs(det) < 1e-18) continue;
+      const double slope = (m * sxy - sx * sy) / det;
+      const double icpt = (sy - slope * sx) / m;
+      double worst = 0.0;
+      for (const auto& p : pts) worst = std::max(worst, std::abs(p.second - (icpt + slope * p.first)));
+      if (std::getenv("OMNI_DEBUG")) {
+        std::fprintf(stderr, "az %.2f side %d coarse %.2f icpt %.2f worst %.2f pts", radToDeg(e.azimuth_rad), side, coarse, icpt, worst);
+        for (const auto& p : pts) std::fprintf(stderr, " (%.2f px, %.2f)", p.first * coarse, p.second);
+        std::fprintf(stderr, "\n");
+      }
+      if (worst > 1.0 || icpt < coarse - S || icpt > coarse + S) continue;
+      if (icpt < best_side) {
+        best_side = icpt;
+        contact = icpt;
+      }
+    }
+    e.contact_rho_px = contact;
+    const bool at_junction = junction_px_ && std::abs(contact - *junction_px_) <= options_.blind_margin_px;
+    bool in_band = false;
+    for (const auto& b : bands_)
+      if (contact >= b.rho_min_px && contact <= b.rho_max_px) in_band = true;
+    if (!at_junction && in_band) e.distance_m = floorDistance(sensor_, contact);
+    edges.push_back(e);
+  }
+  std::sort(edges.begin(), edges.end(), [](const RadialEdge& a, const RadialEdge& b) { return a.azimuth_rad < b.azimuth_rad; });
+  return edges;
+}
+
+}  // namespace selfloc::omni
