@@ -26,10 +26,13 @@ void EdgeScore::add(const EdgeScore& o) {
   eligible_found += o.eligible_found;
   azimuth_errors_deg.insert(azimuth_errors_deg.end(), o.azimuth_errors_deg.begin(), o.azimuth_errors_deg.end());
   distance_rel_errors.insert(distance_rel_errors.end(), o.distance_rel_errors.begin(), o.distance_rel_errors.end());
+  eligible_distance_rel_errors.insert(eligible_distance_rel_errors.end(), o.eligible_distance_rel_errors.begin(),
+                                      o.eligible_distance_rel_errors.end());
 }
 
 double EdgeScore::medianAzimuthErrorDeg() const { return median(azimuth_errors_deg); }
 double EdgeScore::medianDistanceRelError() const { return median(distance_rel_errors); }
+double EdgeScore::medianEligibleDistanceRelError() const { return median(eligible_distance_rel_errors); }
 
 EdgeScore scoreEdges(const std::vector<RadialEdge>& reported, const std::vector<sim::OmniEdgeTruth>& truth) {
   EdgeScore s;
@@ -54,8 +57,10 @@ EdgeScore scoreEdges(const std::vector<RadialEdge>& reported, const std::vector<
     }
     if (truth[j].contact_imaged && truth[j].distance_m <= 2.0) {
       const auto& D = reported[i].distance_m;
-      s.distance_rel_errors.push_back(D ? std::abs(*D - truth[j].distance_m) / truth[j].distance_m
-                                        : std::numeric_limits<double>::infinity());
+      const double err = D ? std::abs(*D - truth[j].distance_m) / truth[j].distance_m
+                           : std::numeric_limits<double>::infinity();
+      s.distance_rel_errors.push_back(err);
+      if (eligible[j]) s.eligible_distance_rel_errors.push_back(err);
     }
   }
   return s;

@@ -16,11 +16,13 @@ struct EdgeScore {
   std::vector<double> azimuth_errors_deg;    // |error| of each matched eligible edge
   std::vector<double> distance_rel_errors;   // |error| / distance of matched edges with contact <= 2 m;
                                              // a null distance enters as +inf
+  std::vector<double> eligible_distance_rel_errors;  // the same over eligible true edges only
   void add(const EdgeScore& other);
   double recall() const { return eligible ? double(eligible_found) / eligible : 1.0; }
   double precision() const { return reported ? double(matched) / reported : 1.0; }
   double medianAzimuthErrorDeg() const;      // NaN when empty
   double medianDistanceRelError() const;     // NaN when empty
+  double medianEligibleDistanceRelError() const;
 };
 
 EdgeScore scoreEdges(const std::vector<RadialEdge>& reported, const std::vector<sim::OmniEdgeTruth>& truth);

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include <opencv2/imgproc.hpp>
 
@@ -25,6 +23,7 @@ struct Run {
 // a run is an edge only with enough strong samples, but it extends over the weaker ones).
 struct HRun : Run {
   int strong = 0;
+  int first_strong = -1;  // the innermost sample above the high threshold
 };
 
 void rowRuns(const float* g, const float* high, float low_factor, int n, int max_gap, std::vector<HRun>& runs) {
@@ -48,7 +47,10 @@ void rowRuns(const float* g, const float* high, float low_factor, int n, int max
     }
     cur.end = i;
     cur.sum += std::abs(v);
-    cur.strong += std::abs(v) >= high[i];
+    if (std::abs(v) >= high[i]) {
+      ++cur.strong;
+      if (cur.first_strong < 0) cur.first_strong = i;
+    }
   }
   if (open) runs.push_back(cur);
 }
@@ -174,7 +176,7 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
 
   // The best run of every row, extended inward over runs that nearly touch it (a seam, a sign change
   // where the edge's far side changes).
-  std::vector<Run> best(rows);
+  std::vector<HRun> best(rows);
   std::vector<double> score(rows, 0.0);
   std::vector<HRun> runs;
   for (int j = 0; j < rows; ++j) {
@@ -183,10 +185,11 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
     for (int k = 0; k < static_cast<int>(runs.size()); ++k)
       if (runs[k].strong >= min_run && (b < 0 || runs[k].sum > runs[b].sum)) b = k;
     if (b < 0) continue;
-    Run r = runs[b];
+    HRun r = runs[b];
     for (int k = b - 1; k >= 0; --k) {
-      if (r.start - runs[k].end > max_gap + 2 || runs[k].length() < 3) break;
+      if (r.start - runs[k].end > max_gap + 3 || runs[k].length() < 3 || runs[k].first_strong < 0) break;
       r.start = runs[k].start;
+      r.first_strong = runs[k].first_strong;
     }
     best[j] = r;
     score[j] = r.sum;
@@ -203,7 +206,7 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
       if (score[a] >= score[j] || score[c] > score[j]) peak = false;
     }
     if (!peak) continue;
-    const Run& run = best[j];
+    const HRun& run = best[j];
 
     // Fit the line: the sub-row peak of |G| at every radius of the run, averaged (robustly).
     std::vector<std::pair<double, double>> rows_w;  // (row, weight)
@@ -272,7 +275,7 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
     // The floor contact: where the floor meets the walls on either side of the line, extrapolated to the
     // line itself; the nearest of the two sides (a far side seen past an occluding edge meets the floor
     // further out).
-    const double coarse = pano_.radiusOfColumn(run.start);
+    const double coarse = pano_.radiusOfColumn(run.first_strong);
     double contact = coarse;
     double best_side = 1e9;
     const double S = options_.contact_search_px;
@@ -281,7 +284,7 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
       int m = 0;
       std::vector<std::pair<double, double>> pts;
       // Follow the floor/wall boundary away from the line: it may run inward or outward steeply.
-      double expect = coarse, lo_w = coarse - S, hi_w = coarse + S, prev_da = 0.0, prev_r = coarse;
+      double expect = coarse, lo_w = coarse - S - 2.0, hi_w = coarse + S, prev_da = 0.0, prev_r = coarse;
       for (int k = 0; k < 4; ++k) {
         const double arc = 2.0 + k;
         const double da = side * arc / std::max(coarse, 4.0);
@@ -313,12 +316,7 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
       const double icpt = (sy - slope * sx) / m;
       double worst = 0.0;
       for (const auto& p : pts) worst = std::max(worst, std::abs(p.second - (icpt + slope * p.first)));
-      if (std::getenv("OMNI_DEBUG")) {
-        std::fprintf(stderr, "az %.2f side %d coarse %.2f icpt %.2f worst %.2f pts", radToDeg(e.azimuth_rad), side, coarse, icpt, worst);
-        for (const auto& p : pts) std::fprintf(stderr, " (%.2f px, %.2f)", p.first * coarse, p.second);
-        std::fprintf(stderr, "\n");
-      }
-      if (worst > 1.0 || icpt < coarse - S || icpt > coarse + S) continue;
+      if (worst > 1.0 || icpt < coarse - S - 2.0 || icpt > coarse + 2.0 * S) continue;
       if (icpt < best_side) {
         best_side = icpt;
         contact = icpt;

@@ -27,7 +27,7 @@ struct RadialEdgeOptions {
   double suppression_deg = 0.6;        // non-maximum suppression across azimuth
   double contact_search_px = 4.0;      // the floor/wall boundary is looked for this far out of the run's
                                        // end (half as far in)
-  double blind_margin_px = 1.5;        // an end this close to a part boundary (the junction) is no contact
+  double blind_margin_px = 0.5;        // an end this close to a part boundary (the junction) is no contact
   void validate() const;               // throws InvalidArgument naming the field
 };
 
