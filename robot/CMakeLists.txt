@@ -15,9 +15,12 @@ add_library(selfloc_robot
   progress.cpp
   relocalize_protocol.cpp
   trajectory.cpp
+  cli/omni_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)
+# cli/omni_command: images, JSON, arguments.
+target_link_libraries(selfloc_robot PUBLIC opencv_imgcodecs CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)

@@ -13,6 +13,7 @@
 #include "robot/atomic_file.h"
 #include "robot/cli_args.h"
 #include "robot/cli/command_group.h"
+#include "robot/cli/omni_command.h"
 #include "robot/integration_outputs.h"
 #include "robot/json_writer.h"
 #include "robot/map_io.h"
@@ -486,7 +487,7 @@ const Command kCommands[] = {
 
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
-    {nullptr, nullptr, nullptr},  // placeholder: a zero-length array is not C++
+    {"omni", "omnidirectional camera: edges, simulate, bench (CAMERA.md section 2)", cli::runOmniCommand},
 };
 
 void printUsage(std::FILE* f) {

@@ -11,6 +11,7 @@ add_library(selfloc_sensors
   omni/edge_scoring.cpp
   sim/omni_plan.cpp
   sim/omni_render.cpp
+  sim/omni_drive.cpp
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
 target_link_libraries(selfloc_sensors PUBLIC selfloc::engine PRIVATE ZLIB::ZLIB)

@@ -6,6 +6,8 @@
 #include <random>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "engine/error.h"
 #include <numbers>
 
@@ -142,19 +144,17 @@ OmniPlan readOmniPlan(const std::string& path) {
 }
 
 std::string formatOmniPlan(const OmniPlan& p) {
-  std::ostringstream out;
-  out.precision(17);
-  out << "# selfloc omni plan (sensors/sim/omni_plan.h)\n";
-  out << "ceiling " << p.ceiling_m << " " << p.ceiling_grey << "\nfloor " << p.floor_grey << "\n";
+  std::string out = "# selfloc omni plan (sensors/sim/omni_plan.h)\n";
+  out += fmt::format("ceiling {} {}\nfloor {}\n", p.ceiling_m, p.ceiling_grey, p.floor_grey);
   for (const auto& w : p.walls)
-    out << "wall " << w.a.x() << " " << w.a.y() << " " << w.b.x() << " " << w.b.y() << " " << w.grey << "\n";
+    out += fmt::format("wall {} {} {} {} {}\n", w.a.x(), w.a.y(), w.b.x(), w.b.y(), w.grey);
   for (const auto& b : p.blocks) {
-    out << "block " << b.lo.x() << " " << b.lo.y() << " " << b.hi.x() << " " << b.hi.y() << " " << b.grey;
-    if (b.z_bottom_m > 0.0) out << " " << b.z_bottom_m;
-    out << "\n";
+    out += fmt::format("block {} {} {} {} {}", b.lo.x(), b.lo.y(), b.hi.x(), b.hi.y(), b.grey);
+    if (b.z_bottom_m > 0.0) out += fmt::format(" {}", b.z_bottom_m);
+    out += "\n";
   }
-  for (const auto& w : p.waypoints) out << "waypoint " << w.x() << " " << w.y() << "\n";
-  return out.str();
+  for (const auto& w : p.waypoints) out += fmt::format("waypoint {} {}\n", w.x(), w.y());
+  return out;
 }
 
 std::vector<Pose2> randomFreePoses(const OmniPlan& plan, int count, std::uint64_t seed, double clearance_m) {
