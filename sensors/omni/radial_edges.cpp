@@ -120,6 +120,8 @@ void RadialEdgeOptions::validate() const {
   if (!(suppression_deg > 0.0 && suppression_deg < 10.0))
     throw InvalidArgument("radial edges suppression_deg must lie in (0, 10)");
   if (!(contact_search_px > 0.0)) throw InvalidArgument("radial edges contact_search_px must be > 0");
+  if (!(rim_reach_px >= 0.0)) throw InvalidArgument("radial edges rim_reach_px must be >= 0");
+  if (!(long_run_px >= min_run_px)) throw InvalidArgument("radial edges long_run_px must be >= min_run_px");
   if (!(blind_margin_px >= 0.0)) throw InvalidArgument("radial edges blind_margin_px must be >= 0");
 }
 
@@ -207,6 +209,11 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
     }
     if (!peak) continue;
     const HRun& run = best[j];
+    // Walls and pillars stand from the floor up past the mirror's view: their lines reach the rim. A
+    // short line that stops inside is a piece of a curve (a nearby wall's base) unless it is long.
+    const double outer = pano_.radiusOfColumn(run.end);
+    if (outer < pano_.radiusOfColumn(cols - 1) - options_.rim_reach_px && run.length() * pano_.radius_step_px < options_.long_run_px)
+      continue;
 
     // Fit the line: the sub-row peak of |G| at every radius of the run, averaged (robustly).
     std::vector<std::pair<double, double>> rows_w;  // (row, weight)

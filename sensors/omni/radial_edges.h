@@ -24,6 +24,8 @@ struct RadialEdgeOptions {
   double max_drift_rows = 1.5;         // a line drifting more rows than this over its run is not radial
   double noise_factor = 3.0;           // gradient threshold = this x the robust noise of its radius ...
   double min_contrast = 5.0;           // ... and at least this step, grey levels
+  double rim_reach_px = 4.0;           // a line must reach this close to the rim's image ...
+  double long_run_px = 30.0;           // ... unless it is at least this long
   double suppression_deg = 0.6;        // non-maximum suppression across azimuth
   double contact_search_px = 4.0;      // the floor/wall boundary is looked for this far out of the run's
                                        // end (half as far in)
