@@ -150,25 +150,33 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
   cv::Sobel(pano, sobel, CV_32F, 0, 1, 3);
   // In grey levels of contrast: a step blurred over ~1.2 px gives 4 C min(1, 2 a / 1.2), a the rows' arc.
   const int rows = pano_.rows(), cols = pano_.radius_count;
-  cv::Mat gain(1, cols, CV_32F);
+  std::vector<float> gain(cols);
   for (int i = 0; i < cols; ++i) {
     const double arc = pano_.radiusOfColumn(i) * pano_.azimuth_step_rad;
-    gain.at<float>(0, i) = static_cast<float>(1.0 / (4.0 * std::min(1.0, 2.0 * arc / 1.2)));
+    gain[i] = static_cast<float>(1.0 / (4.0 * std::min(1.0, 2.0 * arc / 1.2)));
   }
   grad.create(rows, cols, CV_32F);
-  for (int j = 0; j < rows; ++j) cv::multiply(sobel.row(j), gain, grad.row(j));
+  for (int j = 0; j < rows; ++j) {
+    const float* in = sobel.ptr<float>(j);
+    float* out = grad.ptr<float>(j);
+    for (int i = 0; i < cols; ++i) out[i] = in[i] * gain[i];
+  }
 
-  // The noise of every column: the median |G| over the azimuths (edges are a small share of them).
-  std::vector<float> threshold(cols), col;
-  const int stride = 3;
-  col.reserve(pano_.azimuth_count / stride + 1);
+  // The noise of every column: the median |G| over the azimuths (edges are a small share of them),
+  // from every sixth row.
+  const int stride = 6;
+  const int sampled = (pano_.azimuth_count + stride - 1) / stride;
+  std::vector<float> samples(static_cast<std::size_t>(cols) * sampled);
+  for (int k = 0; k < sampled; ++k) {
+    const float* g = grad.ptr<float>(pano_.pad_rows + k * stride);
+    for (int i = 0; i < cols; ++i) samples[static_cast<std::size_t>(i) * sampled + k] = std::abs(g[i]);
+  }
+  std::vector<float> threshold(cols);
   double sigma_sum = 0.0;
   for (int i = 0; i < cols; ++i) {
-    col.clear();
-    for (int j = pano_.pad_rows; j < pano_.pad_rows + pano_.azimuth_count; j += stride)
-      col.push_back(std::abs(grad.at<float>(j, i)));
-    std::nth_element(col.begin(), col.begin() + col.size() / 2, col.end());
-    const double sigma = col[col.size() / 2] / 0.6745;
+    float* c = samples.data() + static_cast<std::size_t>(i) * sampled;
+    std::nth_element(c, c + sampled / 2, c + sampled);
+    const double sigma = c[sampled / 2] / 0.6745;
     sigma_sum += sigma;
     threshold[i] = static_cast<float>(std::max(options_.min_contrast, options_.noise_factor * sigma));
   }
