@@ -40,6 +40,7 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CycloneDDS REQUIRED)  # robot/coop: the robots of `selfloc coop robot` talk over DDS
 # The floor camera (sensors/floorcam, sensors/sim/floorcam_render): images, contours, homographies.
+# The omnidirectional camera (issue 13): images, MIRROR.yaml, JSON, CLI.
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

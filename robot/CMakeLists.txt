@@ -44,6 +44,9 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 target_include_directories(selfloc_robot PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(selfloc_robot PUBLIC CycloneDDS::ddsc opencv_core opencv_imgproc opencv_imgcodecs
                       CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE selfloc_coop_idl)
+  cli/omni_command.cpp
+# cli/omni_command: images, JSON, arguments.
+target_link_libraries(selfloc_robot PUBLIC opencv_imgcodecs CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)

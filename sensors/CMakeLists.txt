@@ -21,6 +21,15 @@ add_library(selfloc_sensors
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
 target_link_libraries(selfloc_sensors PUBLIC selfloc::engine ${OpenCV_LIBS} PRIVATE ZLIB::ZLIB yaml-cpp)
+  omni/mirror_model.cpp
+  omni/panorama.cpp
+  omni/radial_edges.cpp
+  omni/edge_scoring.cpp
+  sim/omni_plan.cpp
+  sim/omni_render.cpp
+  sim/omni_drive.cpp
+# omni/ and sim/omni_render: OpenCV in their headers (images), yaml-cpp and fmt inside.
+target_link_libraries(selfloc_sensors PUBLIC opencv_core opencv_imgproc PRIVATE yaml-cpp fmt::fmt)
 target_include_directories(selfloc_sensors SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # PCL is slow to compile: it is confined to this one translation unit and its own target.

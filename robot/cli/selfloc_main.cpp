@@ -30,6 +30,7 @@
 #include "robot/cli/plan_command.h"
 #include "robot/cli/coop_command.h"
 #include "robot/cli/floorcam_command.h"
+#include "robot/cli/omni_command.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 #include "sensors/sim/laser_sim.h"
@@ -558,6 +559,7 @@ const cli::CommandGroup kGroups[] = {
        return 2;
      }},
     {"floorcam", "floor camera: calibrate, simulate (paper section 2)", cli::runFloorcamCommand},
+    {"omni", "omnidirectional camera: edges, simulate, bench (CAMERA.md section 2)", cli::runOmniCommand},
 };
 
 void printUsage(std::FILE* f) {
