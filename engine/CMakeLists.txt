@@ -17,6 +17,7 @@ add_library(selfloc_engine
   occupancy_grid.cpp
   vectorize.cpp
   voting_localizer.cpp
+  localization/pose_ekf.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

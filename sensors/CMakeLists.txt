@@ -5,6 +5,10 @@ add_library(selfloc_sensors
   laser/segment_extraction.cpp
   sim/floor_plan.cpp
   sim/laser_sim.cpp
+  omni/edge_tracker.cpp
+  omni/triangulation.cpp
+  omni/omni_localizer.cpp
+  omni/drive_dir.cpp
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
 target_link_libraries(selfloc_sensors PUBLIC selfloc::engine PRIVATE ZLIB::ZLIB)
