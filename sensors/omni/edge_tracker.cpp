@@ -36,6 +36,7 @@ void EdgeTrackerOptions::validate() const {
   if (confirm_hits < 1) throw InvalidArgument("EdgeTrackerOptions.confirm_hits must be >= 1");
   if (tentative_max_misses < 1) throw InvalidArgument("EdgeTrackerOptions.tentative_max_misses must be >= 1");
   if (max_misses < 1) throw InvalidArgument("EdgeTrackerOptions.max_misses must be >= 1");
+  if (common_rotation_min_tracks < 0) throw InvalidArgument("EdgeTrackerOptions.common_rotation_min_tracks must be >= 0");
   odometry.validate();
 }
 
@@ -148,6 +149,36 @@ void EdgeTracker::step(std::size_t frame, double t, const Pose2& odometry,
   for (auto& tr : tracks_) {
     tr.state = predictTrack(tr.state, last_increment_, Q, o_);
     tr.detection = -1;
+  }
+
+  // Section 3.3: "correct the estimate ... by considering also the information coming from the other
+  // tracked edges". An odometry heading error turns every edge alike, so the median offset between the
+  // confirmed tracks and their nearest detections corrects all the predictions before association
+  // (otherwise a row of evenly spaced edges can shift by one track).
+  if (o_.common_rotation_min_tracks > 0) {
+    std::vector<double> offsets;
+    for (const auto& tr : tracks_) {
+      if (!tr.confirmed) continue;
+      double best = o_.max_gate_rad;
+      bool found = false;
+      for (const auto& z : detections) {
+        const double d = wrapAngle(z.azimuth_rad - tr.azimuth());
+        if (std::abs(d) < std::abs(best)) {
+          best = d;
+          found = true;
+        }
+      }
+      if (found && best * best <= chiSquareGate(1, o_.gate_probability) * (tr.state.P(0, 0) + o_.azimuth_sigma_rad * o_.azimuth_sigma_rad))
+        offsets.push_back(best);
+    }
+    if (static_cast<int>(offsets.size()) >= o_.common_rotation_min_tracks) {
+      std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+      const double off = offsets[offsets.size() / 2];
+      for (auto& tr : tracks_) tr.state.x(0) = wrapAngle(tr.state.x(0) + off);
+      last_rotation_correction_ = off;
+    } else {
+      last_rotation_correction_ = 0.0;
+    }
   }
 
   // Gate every (track, detection) pair; keep the innovations so the update need not recompute them.

@@ -42,6 +42,8 @@ struct EdgeTrackerOptions {
   int confirm_hits = 3;                     // hits before a track counts as an edge (persistence)
   int tentative_max_misses = 1;             // a track not yet confirmed dies at this many misses
   int max_misses = 4;                       // a confirmed track dies after this many misses in a row
+  int common_rotation_min_tracks = 3;       // correct all predictions by the tracks' median offset when
+                                            // at least this many confirmed tracks agree (0: never)
   bool keep_finished = false;               // keep dead tracks (with their history) for plotting
   void validate() const;                    // InvalidArgument naming the field
 };
@@ -117,6 +119,8 @@ class EdgeTracker {
   const std::vector<int>& assignment() const { return assignment_; }
   const EdgeTrackerOptions& options() const { return o_; }
   const Pose2& lastIncrement() const { return last_increment_; }
+  // The common rotation (rad) applied to the last step's predictions.
+  double lastRotationCorrection() const { return last_rotation_correction_; }
 
  private:
   EdgeTrackerOptions o_;
@@ -125,6 +129,7 @@ class EdgeTracker {
   std::vector<int> assignment_;
   std::optional<Pose2> last_odometry_;
   Pose2 last_increment_;
+  double last_rotation_correction_ = 0.0;
   int next_id_ = 0;
 };
 

@@ -60,6 +60,15 @@ std::optional<Triangulation> triangulate(const std::vector<BearingView>& views, 
     b(i) = s * views[i].pose.x - c * views[i].pose.y;
   }
   Eigen::Vector2d P = A.colPivHouseholderQr().solve(b);
+  // A point behind a view (on the line's other half) is no triangulation, and Gauss-Newton from there
+  // would only find some other point.
+  auto inFront = [&](const Eigen::Vector2d& X) {
+    for (std::size_t i = 0; i < views.size(); ++i)
+      if (std::cos(alpha[i]) * (X.x() - views[i].pose.x) + std::sin(alpha[i]) * (X.y() - views[i].pose.y) <= 0.0)
+        return false;
+    return true;
+  };
+  if (!P.allFinite() || !inFront(P)) return std::nullopt;
 
   // Gauss-Newton on the azimuth residuals z_i - h_i(P), h_i = atan2(P - p_i) - theta_i.
   Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
@@ -93,9 +102,7 @@ std::optional<Triangulation> triangulate(const std::vector<BearingView>& views, 
     r.iterations = it + 1;
     if (step.norm() < 1e-12 * (1.0 + P.norm())) break;
   }
-  // A point behind a view (the line's other half) is no triangulation.
-  for (std::size_t i = 0; i < views.size(); ++i)
-    if (std::abs(res(i)) > 0.5 * std::numbers::pi) return std::nullopt;
+  if (!inFront(P)) return std::nullopt;
   JtJ = J.transpose() * J;
   r.point = P;
   r.cov = o.azimuth_sigma_rad * o.azimuth_sigma_rad * JtJ.inverse();

@@ -69,14 +69,17 @@ inline World twoRooms() {
   return w;
 }
 
-// A corridor past a row of door frames: a wall along y = 1.2 with 0.9 m openings every 1.6 m; the
-// robot drives along y = 0 (the opposite wall at y = -1.2 is blank).
+// A corridor past a row of door frames: a thin wall along y = 1.2 with 0.9 m openings every 1.6 m,
+// each wall piece's two ends the frames of the doors beside it; the robot drives along y = 0 (the
+// opposite wall at y = -1.2 is blank).
 inline World doorRow() {
   World w;
   w.walls.push_back({{-2, -1.2}, {14, -1.2}});
   for (int k = 0; k < 8; ++k) {
-    const double x0 = 1.6 * k;
-    addBlock(w, x0, 1.2, x0 + 0.7, 1.3);  // wall piece between two openings: its ends are the frames
+    const Vec2 a(1.6 * k, 1.2), b(1.6 * k + 0.7, 1.2);
+    w.walls.push_back({a, b});
+    w.edges.push_back(a);
+    w.edges.push_back(b);
   }
   return w;
 }

@@ -84,13 +84,13 @@ TEST(OmniTrackFilter, AzimuthsAloneTriangulateTheDistance) {
   std::mt19937 rng(5);
   std::normal_distribution<double> N(0.0, 0.3 * kDeg);
   Pose2 robot;
-  TrackState s = initTrack({std::atan2(P.y(), P.x())}, o);
+  TrackState s = initTrack({std::atan2(P.y(), P.x()), std::nullopt}, o);
   const Pose2 u(0.1, 0.0, 0.02);
   for (int k = 0; k < 20; ++k) {
     s = predictTrack(s, u, incrementCovariance(u, o.odometry), o);
     robot = robot * u;
     const Vec2 q = robot.inverse().apply(P);
-    const TrackInnovation in = trackInnovation(s, {std::atan2(q.y(), q.x()) + N(rng)}, o);
+    const TrackInnovation in = trackInnovation(s, {std::atan2(q.y(), q.x()) + N(rng), std::nullopt}, o);
     ASSERT_EQ(in.dof(), 1);
     s = updateTrack(s, in, o);
   }
@@ -180,9 +180,10 @@ TEST(OmniTracker, KeepsIdentitiesThroughADrivePastARowOfDoorFrames) {
   dn.azimuth_sigma_rad = 0.3 * kDeg;
   dn.miss_probability = 0.1;
   dn.clutter_per_frame = 1.5;
+  dn.max_range_m = 4.5;  // farther, neighbouring frames come within 1.5 deg: one radial line
   for (unsigned seed : {1u, 2u, 3u}) {
     const IdentityStats st = driveDoorRow(dn, seed);
-    EXPECT_GE(st.edges, 20) << seed;
+    EXPECT_GE(st.edges, 15) << seed;  // of the 16 frames
     EXPECT_GE(st.edge_purity, 0.93) << seed;
     EXPECT_GE(st.track_purity, 0.93) << seed;
     EXPECT_LE(st.mean_tracks_per_edge, 1.5) << seed;
