@@ -16,6 +16,7 @@ add_library(selfloc_robot
   relocalize_protocol.cpp
   trajectory.cpp
   cli/omni_command.cpp
+  cli/omni_localize_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)

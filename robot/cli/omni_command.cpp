@@ -25,12 +25,9 @@
 
 namespace selfloc::cli {
 
-// ---- ROOM FOR omniloc ---------------------------------------------------------------------------------
-// `omni tracks` and `omni localize` are registered by registerOmniLocalizeCommands, which
-// robot/cli/omni_localize_command.cpp defines (strongly). This weak default keeps the group complete
-// until that file is merged; delete it then if the linker setup prefers.
-__attribute__((weak)) std::vector<OmniSubcommand> registerOmniLocalizeCommands(CLI::App&) { return {}; }
-// --------------------------------------------------------------------------------------------------------
+// `omni tracks` and `omni localize` are registered by registerOmniLocalizeCommands, defined in
+// robot/cli/omni_localize_command.cpp. (A weak default here was dropped: in a static library it satisfied
+// the reference, so the linker never pulled the real definition in.)
 
 namespace {
 

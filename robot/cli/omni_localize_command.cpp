@@ -16,6 +16,7 @@
 
 #include "engine/error.h"
 #include "robot/atomic_file.h"
+#include "robot/cli/omni_command.h"
 #include "robot/progress.h"
 #include "sensors/omni/mirror_model.h"
 #include "sensors/omni/radial_edges.h"
@@ -159,11 +160,12 @@ std::vector<unsigned char> drawTracksPng(const std::vector<omni::EdgeTrack>& tra
       const auto& g = tr.history[i - 1];
       // No line across the +-180 deg seam.
       if (std::abs(h.azimuth_rad - g.azimuth_rad) > std::numbers::pi) continue;
-      cv::line(img, {X(g.t), Y(radToDeg(g.azimuth_rad))}, p, c, 1, cv::LINE_AA);
+      cv::line(img, cv::Point2d(X(g.t), Y(radToDeg(g.azimuth_rad))), p, c, 1, cv::LINE_AA);
     }
     if (!tr.history.empty()) {
       const auto& f = tr.history.front();
-      cv::putText(img, std::to_string(tr.id), {X(f.t) + 3, Y(radToDeg(f.azimuth_rad)) - 3},
+      cv::putText(img, std::to_string(tr.id),
+                  cv::Point(cvRound(X(f.t) + 3), cvRound(Y(radToDeg(f.azimuth_rad)) - 3)),
                   cv::FONT_HERSHEY_SIMPLEX, 0.35, c, 1, cv::LINE_AA);
     }
   }
@@ -172,77 +174,142 @@ std::vector<unsigned char> drawTracksPng(const std::vector<omni::EdgeTrack>& tra
   return png;
 }
 
-int runOmniTracks(int argc, char** argv) {
-  CLI::App app{
-      "Tracks the radial edges of a drive over time (paper section 3.3) and draws Figure 10: the azimuth "
-      "of every confirmed track against time, one colour per track, labelled with its id.",
-      "selfloc omni tracks"};
-  std::string dir, out, json_out;
+namespace {
+
+struct TracksArgs {
+  std::string dir, out, json;
   int width = 1200, height = 700;
-  app.add_option("DIR", dir, "drive directory (mirror.yaml, frames/, odometry.txt, landmarks.txt, initial_pose.txt)")
-      ->required();
-  app.add_option("--out", out, "the figure, PNG")->required();
-  app.add_option("--json", json_out, "also the tracks as JSON: [{id, points: [[t, azimuth_deg], ...]}]");
-  app.add_option("--width", width, "figure width, px")->capture_default_str();
-  app.add_option("--height", height, "figure height, px")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  const omni::DriveDir drive = omni::readDriveDir(dir);
+};
+
+struct LocalizeArgs {
+  std::string dir, out, truth;
+  bool no_distance = false;
+  double bearing_sigma_deg = radToDeg(omni::OmniLocalizerOptions{}.bearing_sigma_rad);
+};
+
+const char* kDirHelp = "drive directory (mirror.yaml, frames/NNNNNN.png, odometry.txt, landmarks.txt, initial_pose.txt)";
+
+CLI::App* addTracks(CLI::App& parent, TracksArgs& a) {
+  auto* c = parent.add_subcommand(
+      "tracks",
+      "Track the radial edges of a drive over time (paper section 3.3) and draw Figure 10: the azimuth of "
+      "every confirmed track against time, one colour per track, labelled with its id. Writes OUT (PNG) and "
+      "with --json the tracks as [{\"id\", \"points\": [[t, azimuth_deg], ...]}].");
+  c->add_option("DIR", a.dir, kDirHelp)->required();
+  c->add_option("--out", a.out, "the figure, PNG")->required();
+  c->add_option("--json", a.json, "also the tracks as JSON");
+  c->add_option("--width", a.width, "figure width, px")->capture_default_str();
+  c->add_option("--height", a.height, "figure height, px")->capture_default_str();
+  return c;
+}
+
+CLI::App* addLocalize(CLI::App& parent, LocalizeArgs& a) {
+  auto* c = parent.add_subcommand(
+      "localize",
+      "Self-localization with the omnidirectional sensor (paper section 3.3): the robot's map pose at every "
+      "frame of a drive, from the radial edges of each frame (tracked over time by a Kalman filter on their "
+      "azimuth, associated to the map's vertical edges by bearing and distance, Mahalanobis-gated, ambiguous "
+      "ones rejected) and the odometry, in a pose EKF starting at initial_pose.txt. Writes OUT (JSON): "
+      "\"poses\" [[t, x, y, theta], ...] one per frame, the estimate from the frames up to and including it; "
+      "\"ms_per_frame\" (detection + tracking), \"detect_ms_per_frame\", \"track_ms_per_frame\"; "
+      "\"frames\" [{detections, tracks, associated, used, sigma_xy_m, sigma_theta_rad}]; with --truth also "
+      "\"errors\" {median_position_m, median_heading_deg, max_position_m}.");
+  c->add_option("DIR", a.dir, kDirHelp)->required();
+  c->add_option("--json", a.out, "output JSON")->required();
+  c->add_option("--truth", a.truth, "true poses `t x y theta` per frame (omni simulate's truth.txt): report the errors");
+  c->add_flag("--no-distance", a.no_distance, "correct the pose with bearings only (floor distances still associate)");
+  c->add_option("--bearing-sigma-deg", a.bearing_sigma_deg, "azimuth noise of an edge in the pose update, deg")
+      ->capture_default_str();
+  return c;
+}
+
+int doTracks(const TracksArgs& a) {
+  const omni::DriveDir drive = omni::readDriveDir(a.dir);
   const auto tracks = trackDrive(drive, detectorSource(drive), {}, true);
-  const auto png = drawTracksPng(tracks, drive.odometry.front().t, drive.odometry.back().t, width, height);
-  if (!json_out.empty()) {
+  const auto png = drawTracksPng(tracks, drive.odometry.front().t, drive.odometry.back().t, a.width, a.height);
+  if (!a.json.empty()) {
     nlohmann::json j = nlohmann::json::array();
     for (const auto& tr : tracks) {
       nlohmann::json pts = nlohmann::json::array();
       for (const auto& h : tr.history) pts.push_back({h.t, radToDeg(h.azimuth_rad)});
       j.push_back({{"id", tr.id}, {"points", pts}});
     }
-    writeFileAtomically(json_out, j.dump(1) + "\n");
+    writeFileAtomically(a.json, j.dump(1) + "\n");
   }
-  writeFileAtomically(out, std::string(png.begin(), png.end()));
+  writeFileAtomically(a.out, std::string(png.begin(), png.end()));
   std::fprintf(stderr, "omni tracks: %zu frames, %zu confirmed tracks -> %s\n", drive.frames.size(), tracks.size(),
-               out.c_str());
+               a.out.c_str());
   return 0;
 }
 
-int runOmniLocalize(int argc, char** argv) {
-  CLI::App app{
-      "Self-localization with the omnidirectional sensor (paper section 3.3): the robot's map pose at "
-      "every frame of a drive, from the radial edges of each frame (tracked over time, associated to the "
-      "map's vertical edges by bearing and distance, gated by Mahalanobis distance) and the odometry, "
-      "starting at initial_pose.txt.\n"
-      "Output (JSON): poses [[t, x, y, theta], ...] one per frame, the estimate from the frames up to "
-      "and including it; ms_per_frame (detection + tracking), detect_ms_per_frame, track_ms_per_frame; "
-      "frames [{detections, tracks, associated, used, sigma_xy_m, sigma_theta_rad}].",
-      "selfloc omni localize"};
-  std::string dir, out;
-  bool no_distance = false;
-  double bearing_sigma_deg = radToDeg(omni::OmniLocalizerOptions{}.bearing_sigma_rad);
-  app.add_option("DIR", dir, "drive directory (mirror.yaml, frames/, odometry.txt, landmarks.txt, initial_pose.txt)")
-      ->required();
-  app.add_option("--json", out, "output JSON")->required();
-  app.add_flag("--no-distance", no_distance, "correct the pose with bearings only (floor distances still associate)");
-  app.add_option("--bearing-sigma-deg", bearing_sigma_deg, "azimuth noise of an edge in the pose update")
-      ->capture_default_str();
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0.0 : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+int doLocalize(const LocalizeArgs& a) {
+  omni::OmniLocalizerOptions o;
+  o.use_distance = !a.no_distance;
+  o.bearing_sigma_rad = degToRad(a.bearing_sigma_deg);
+  o.validate();
+  const omni::DriveDir drive = omni::readDriveDir(a.dir);
+  std::vector<omni::OdometryRecord> truth;
+  if (!a.truth.empty()) {
+    truth = omni::readOdometryFile(a.truth);  // the same `t x y theta` layout
+    if (truth.size() != drive.frames.size())
+      throw ParseError(a.truth, 0, "has " + std::to_string(truth.size()) + " poses for " +
+                                       std::to_string(drive.frames.size()) + " frames");
+  }
+  const OmniLocalizeRun run = localizeDrive(drive, detectorSource(drive), o, true);
+  nlohmann::json j = nlohmann::json::parse(localizeJson(run));
+  if (!truth.empty()) {
+    std::vector<double> pos, rot;
+    for (std::size_t k = 0; k < truth.size(); ++k) {
+      const PoseError e = poseError(truth[k].pose, run.poses[k]);
+      pos.push_back(e.trans);
+      rot.push_back(radToDeg(e.rot));
+    }
+    j["errors"] = {{"median_position_m", median(pos)},
+                   {"median_heading_deg", median(rot)},
+                   {"max_position_m", *std::max_element(pos.begin(), pos.end())}};
+    std::fprintf(stderr, "omni localize: median position error %.4f m, median heading error %.3f deg\n",
+                 median(pos), median(rot));
+  }
+  writeFileAtomically(a.out, j.dump(1) + "\n");
+  std::fprintf(stderr, "omni localize: %zu frames, %.2f ms/frame (detection %.2f, tracking %.3f) -> %s\n",
+               run.poses.size(), run.detect_ms_per_frame + run.track_ms_per_frame, run.detect_ms_per_frame,
+               run.track_ms_per_frame, a.out.c_str());
+  return 0;
+}
+
+// A subcommand on its own (argv[0] its word), for callers outside the omni group.
+template <class Args, class Add, class Do>
+int runAlone(int argc, char** argv, Add add, Do run) {
+  CLI::App app{"selfloc omni", "selfloc omni"};
+  Args a;
+  CLI::App* sub = add(app, a);
+  app.require_subcommand(1);
+  std::vector<std::string> args;
+  for (int i = argc - 1; i >= 0; --i) args.emplace_back(argv[i]);  // CLI11 takes them reversed
   try {
-    app.parse(argc, argv);
+    app.parse(args);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  omni::OmniLocalizerOptions o;
-  o.use_distance = !no_distance;
-  o.bearing_sigma_rad = degToRad(bearing_sigma_deg);
-  o.validate();
-  const omni::DriveDir drive = omni::readDriveDir(dir);
-  const OmniLocalizeRun run = localizeDrive(drive, detectorSource(drive), o, true);
-  writeFileAtomically(out, localizeJson(run));
-  std::fprintf(stderr, "omni localize: %zu frames, %.2f ms/frame (detection %.2f, tracking %.2f) -> %s\n",
-               run.poses.size(), run.detect_ms_per_frame + run.track_ms_per_frame, run.detect_ms_per_frame,
-               run.track_ms_per_frame, out.c_str());
-  return 0;
+  return sub->parsed() ? run(a) : 2;
 }
+
+}  // namespace
+
+std::vector<OmniSubcommand> registerOmniLocalizeCommands(CLI::App& omni) {
+  auto tracks = std::make_shared<TracksArgs>();
+  auto localize = std::make_shared<LocalizeArgs>();
+  return {{addTracks(omni, *tracks), [tracks] { return doTracks(*tracks); }},
+          {addLocalize(omni, *localize), [localize] { return doLocalize(*localize); }}};
+}
+
+int runOmniTracks(int argc, char** argv) { return runAlone<TracksArgs>(argc, argv, addTracks, doTracks); }
+int runOmniLocalize(int argc, char** argv) { return runAlone<LocalizeArgs>(argc, argv, addLocalize, doLocalize); }
 
 }  // namespace selfloc::cli

@@ -38,7 +38,9 @@ std::vector<omni::EdgeTrack> trackDrive(const omni::DriveDir& drive, const EdgeS
 std::vector<unsigned char> drawTracksPng(const std::vector<omni::EdgeTrack>& tracks, double t0, double t1,
                                          int width, int height);
 
-// The commands; argv[0] is the subcommand's word ("tracks", "localize"). Registered in the `omni` group.
+// The commands, registered in the `omni` group through registerOmniLocalizeCommands
+// (robot/cli/omni_command.h); also on their own, argv[0] being the subcommand's word ("tracks",
+// "localize").
 int runOmniTracks(int argc, char** argv);
 int runOmniLocalize(int argc, char** argv);
 
