@@ -36,6 +36,7 @@ add_library(selfloc_engine
   vision/moment_image.cpp
   vision/floor_projection.cpp
   vision/floor_calibration_error.cpp
+  localization/pose_ekf.cpp
 )
 add_library(selfloc::engine ALIAS selfloc_engine)
 target_include_directories(selfloc_engine PUBLIC ${PROJECT_SOURCE_DIR})

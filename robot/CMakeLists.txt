@@ -25,6 +25,8 @@ add_library(selfloc_robot
   cli/bench_moments_command.cpp
   cli/floorcam_command.cpp
   cli/floorcam_analysis_command.cpp
+  cli/omni_command.cpp
+  cli/omni_localize_command.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 

@@ -20,7 +20,11 @@ add_library(selfloc_sensors
   floorcam/square_detection.cpp
 )
 add_library(selfloc::sensors ALIAS selfloc_sensors)
-target_link_libraries(selfloc_sensors PUBLIC selfloc::engine ${OpenCV_LIBS} PRIVATE ZLIB::ZLIB yaml-cpp)
+target_link_libraries(selfloc_sensors PUBLIC selfloc::engine ${OpenCV_LIBS} PRIVATE ZLIB::ZLIB yaml-cpp  omni/edge_tracker.cpp
+  omni/triangulation.cpp
+  omni/omni_localizer.cpp
+  omni/drive_dir.cpp
+)
   omni/mirror_model.cpp
   omni/panorama.cpp
   omni/radial_edges.cpp
