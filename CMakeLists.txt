@@ -29,6 +29,18 @@ find_package(TBB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
+# gRPC + protobuf for the live service (robot/service): Debian 12 ships gRPCConfig.cmake; elsewhere
+# pkg-config's grpc++ is the fallback.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG QUIET)
+if(TARGET gRPC::grpc++)
+  set(SELFLOC_GRPCPP gRPC::grpc++)
+else()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(GRPCPP REQUIRED IMPORTED_TARGET grpc++)
+  set(SELFLOC_GRPCPP PkgConfig::GRPCPP)
+endif()
+set(SELFLOC_PROTOBUF protobuf::libprotobuf)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

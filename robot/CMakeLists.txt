@@ -23,7 +23,9 @@ if(TARGET selfloc_pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)
 endif()
 
+add_subdirectory(service)
+
 if(NOT SELFLOC_UNIT_TESTS_ONLY)
   add_executable(selfloc selfloc_main.cpp)
-  target_link_libraries(selfloc PRIVATE selfloc::robot)
+  target_link_libraries(selfloc PRIVATE selfloc::robot selfloc::service)
 endif()

@@ -13,6 +13,8 @@
 #include "robot/atomic_file.h"
 #include "robot/cli_args.h"
 #include "robot/cli/command_group.h"
+#include "robot/cli/replay_command.h"
+#include "robot/cli/serve_command.h"
 #include "robot/integration_outputs.h"
 #include "robot/json_writer.h"
 #include "robot/map_io.h"
@@ -486,7 +488,8 @@ const Command kCommands[] = {
 
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
-    {nullptr, nullptr, nullptr},  // placeholder: a zero-length array is not C++
+    {"serve", "live localization service over gRPC (robot/service/selfloc.proto)", cli::runServeCommand},
+    {"replay", "streams a log into a running service as live robots; latency and errors", cli::runReplayCommand},
 };
 
 void printUsage(std::FILE* f) {

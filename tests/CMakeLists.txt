@@ -29,7 +29,7 @@ if(SENSORS_TESTS)
   selfloc_test_executable(sensors_tests SOURCES ${SENSORS_TESTS} LIBS selfloc::sensors LABELS unit)
 endif()
 if(ROBOT_TESTS)
-  selfloc_test_executable(robot_tests SOURCES ${ROBOT_TESTS} LIBS selfloc::robot LABELS unit)
+  selfloc_test_executable(robot_tests SOURCES ${ROBOT_TESTS} LIBS selfloc::robot selfloc::service LABELS unit)
   # cli_test.cpp runs bin/selfloc: build it with the tests (absent in SELFLOC_UNIT_TESTS_ONLY builds,
   # where those tests skip).
   if(TARGET selfloc)
@@ -39,5 +39,5 @@ endif()
 
 # Real-data tests run the protocols on ../shared/datasets: Release only, not in the sanitizer pass.
 if(NOT SELFLOC_UNIT_TESTS_ONLY AND DATASET_TESTS)
-  selfloc_test_executable(dataset_tests SOURCES ${DATASET_TESTS} LIBS selfloc::robot LABELS dataset)
+  selfloc_test_executable(dataset_tests SOURCES ${DATASET_TESTS} LIBS selfloc::robot selfloc::service LABELS dataset)
 endif()

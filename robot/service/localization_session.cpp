@@ -1,0 +1,186 @@
+#include "robot/service/localization_session.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "engine/error.h"
+#include "engine/point_map.h"
+#include "sensors/laser/segment_extraction.h"
+
+namespace selfloc::service {
+
+const char* kindName(EstimateKind k) {
+  switch (k) {
+    case EstimateKind::Tracked: return "tracked";
+    case EstimateKind::Relocalized: return "relocalized";
+    case EstimateKind::Lost: return "lost";
+  }
+  return "?";
+}
+
+void TrackerOptions::validate() const {
+  match.validate();
+  extraction.validate();
+  auto fraction = [](double v, const char* name) {
+    if (!(v >= 0 && v <= 1)) throw InvalidArgument(std::string("tracker ") + name + " must be in [0, 1]");
+  };
+  fraction(min_inliers, "min_inliers");
+  fraction(relocalize_min_inliers, "relocalize_min_inliers");
+  if (!(max_correction_m > 0 && max_correction_rad > 0 && odometry_sigma_m > 0 && odometry_sigma_rad > 0))
+    throw InvalidArgument("tracker max_correction_* and odometry_sigma_* must be > 0");
+  if (lost_after < 1) throw InvalidArgument("tracker lost_after must be >= 1");
+  if (relocalize_candidates < 1) throw InvalidArgument("tracker relocalize_candidates must be >= 1");
+}
+
+void checkScan(const laser::LaserScan& s, std::size_t max_rays) {
+  if (s.ranges.empty()) throw InvalidArgument("scan has no ray");
+  if (s.ranges.size() < 2) throw InvalidArgument("scan has 1 ray: at least 2 are needed");
+  if (s.ranges.size() > max_rays)
+    throw InvalidArgument("scan has " + std::to_string(s.ranges.size()) + " rays, more than the server's limit of " +
+                          std::to_string(max_rays));
+  if (!std::isfinite(s.angle_min) || !std::isfinite(s.angle_increment) || s.angle_increment == 0)
+    throw InvalidArgument("scan angle_min and angle_increment must be finite, the increment non-zero");
+  if (std::abs(s.angle_increment) * static_cast<double>(s.ranges.size() - 1) > 2 * M_PI + 1e-9)
+    throw InvalidArgument("scan fan is wider than 360 degrees");
+  if (!std::isfinite(s.range_min) || !std::isfinite(s.range_max) || s.range_min < 0 || !(s.range_max > s.range_min))
+    throw InvalidArgument("scan range_min and range_max must be finite with 0 <= range_min < range_max");
+  if (!std::isfinite(s.laser_offset.x) || !std::isfinite(s.laser_offset.y) || !std::isfinite(s.laser_offset.theta))
+    throw InvalidArgument("scan laser_offset must be finite");
+  for (std::size_t k = 0; k < s.ranges.size(); ++k)
+    if (!std::isfinite(s.ranges[k]) || s.ranges[k] < 0)
+      throw InvalidArgument("scan range " + std::to_string(k) + " is " + std::to_string(s.ranges[k]) +
+                            ": ranges must be finite and >= 0");
+}
+
+namespace {
+
+std::optional<Eigen::Matrix3d> covarianceOf(const PointMatchResult& pm) {
+  if (pm.hessian.determinant() <= 1e-12) return std::nullopt;
+  // The refinement's Hessian counts every inlier once; their spread around the lines is the noise.
+  const double sigma = std::max(pm.rms, 0.01);
+  return Eigen::Matrix3d(sigma * sigma * pm.hessian.inverse());
+}
+
+bool far(const Pose2& a, const Pose2& b, double metres, double radians) {
+  return std::hypot(a.x - b.x, a.y - b.y) > metres || std::abs(wrapAngle(a.theta - b.theta)) > radians;
+}
+
+std::optional<SessionEstimate> relocalizePoints(const ServiceMap& map, const PartialMap& partial,
+                                                const ScanPoints& points, const TrackerOptions& options) {
+  if (partial.segments.empty() || points.size() == 0) return std::nullopt;
+  std::vector<LocalizationCandidate> candidates;
+  const LocalizationResult r = map.localizer->localize(partial, &candidates);
+  if (!r.found) return std::nullopt;
+  std::vector<Pose2> starts{r.pose};
+  for (const auto& c : candidates) {
+    if (starts.size() >= options.relocalize_candidates) break;
+    starts.push_back(c.pose);
+  }
+  std::vector<PointMatchResult> refined;
+  for (const Pose2& s : starts) {
+    PointMatchResult pm = matchScanToMap(*map.points, points, s, options.match);
+    if (pm.ok) refined.push_back(pm);
+  }
+  if (refined.empty()) return std::nullopt;
+  // Most inliers wins; ties go to the earlier start (the localizer's order).
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < refined.size(); ++k)
+    if (refined[k].inliers > refined[best].inliers) best = k;
+  const PointMatchResult& w = refined[best];
+  if (w.inlier_fraction < options.relocalize_min_inliers) return std::nullopt;
+  std::size_t runner_up = 0;
+  for (const auto& pm : refined)
+    if (far(pm.T_map_scan, w.T_map_scan, 0.5, 0.1745329252)) runner_up = std::max(runner_up, pm.inliers);
+  SessionEstimate e;
+  e.kind = EstimateKind::Relocalized;
+  e.pose = w.T_map_scan;
+  e.covariance = covarianceOf(w);
+  e.inlier_fraction = w.inlier_fraction;
+  e.confidence = w.inliers > 0 ? 1.0 - static_cast<double>(runner_up) / static_cast<double>(w.inliers) : 0.0;
+  return e;
+}
+
+}  // namespace
+
+std::optional<SessionEstimate> relocalizeScan(const ServiceMap& map, const laser::LaserScan& scan,
+                                              const TrackerOptions& options) {
+  const PartialMap partial = laser::extractPartialMap(scan, options.extraction);
+  return relocalizePoints(map, partial, scanPoints(partial.free_space), options);
+}
+
+LocalizationSession::LocalizationSession(std::shared_ptr<const ServiceMap> map, TrackerOptions options)
+    : map_(std::move(map)), options_(std::move(options)) {
+  if (!map_) throw InvalidArgument("LocalizationSession: no map");
+  options_.validate();
+}
+
+SessionEstimate LocalizationSession::process(const SessionFrame& frame) {
+  if (auto e = track(frame)) return *e;
+  return relocalize(frame);
+}
+
+std::optional<SessionEstimate> LocalizationSession::track(const SessionFrame& frame) {
+  if (frame.relocalize) tracking_ = false;
+  // The prediction: the last pose moved by the odometry increment (or by the last motion).
+  std::optional<Pose2> predicted;
+  if (pose_) {
+    Pose2 step = last_motion_;
+    if (frame.odometry && last_odom_) step = relativePose(*last_odom_, *frame.odometry);
+    predicted = *pose_ * step;
+  }
+  if (frame.odometry) last_odom_ = frame.odometry;
+  const Pose2 previous = pose_.value_or(Pose2());
+
+  Pending p;
+  p.predicted = predicted;
+  p.partial = laser::extractPartialMap(frame.scan, options_.extraction);
+  p.points = scanPoints(p.partial.free_space);
+  SessionEstimate out;
+  if (tracking_ && predicted && p.points.size() > 0) {
+    const PosePrior prior{*predicted, options_.odometry_sigma_m, options_.odometry_sigma_rad};
+    const PointMatchResult pm = matchScanToMap(*map_->points, p.points, *predicted, options_.match, prior);
+    if (pm.ok && pm.inlier_fraction >= options_.min_inliers &&
+        !far(pm.T_map_scan, *predicted, options_.max_correction_m, options_.max_correction_rad)) {
+      out.kind = EstimateKind::Tracked;
+      out.pose = pm.T_map_scan;
+      out.covariance = covarianceOf(pm);
+      out.inlier_fraction = out.confidence = pm.inlier_fraction;
+      last_motion_ = relativePose(previous, *out.pose);
+      pose_ = out.pose;
+      failures_ = 0;
+      return out;
+    }
+    if (++failures_ < options_.lost_after) {
+      out.kind = EstimateKind::Lost;
+      out.pose = pose_ = predicted;
+      return out;
+    }
+  }
+  pending_ = std::move(p);
+  return std::nullopt;
+}
+
+SessionEstimate LocalizationSession::relocalize(const SessionFrame& frame) {
+  if (!pending_) {  // called without track(): take the frame as it is
+    if (auto e = track(SessionFrame{frame.scan, frame.odometry, true})) return *e;
+  }
+  Pending p = std::move(*pending_);
+  pending_.reset();
+  if (auto r = relocalizePoints(*map_, p.partial, p.points, options_)) {
+    tracking_ = true;
+    failures_ = 0;
+    last_motion_ = Pose2();
+    pose_ = r->pose;
+    return *r;
+  }
+  tracking_ = false;
+  SessionEstimate out;
+  out.kind = EstimateKind::Lost;
+  out.pose = pose_ = p.predicted;
+  return out;
+}
+
+}  // namespace selfloc::service

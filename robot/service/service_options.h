@@ -1,0 +1,70 @@
+#pragma once
+// The knobs of the live localization service (`selfloc serve`, issue 17), in one place: the map the
+// server loads, how a session tracks and relocalizes a robot, and the server's limits.
+#include <cstddef>
+#include <string>
+
+#include "engine/point_map.h"
+#include "engine/vectorize.h"
+#include "engine/voting_localizer.h"
+#include "sensors/laser/segment_extraction.h"
+
+namespace selfloc::service {
+
+struct ServiceMapOptions {
+  // A segment map (or the segments vectorized from a map_server grid, when the grid gives no wall
+  // cell) becomes wall points every this many metres, each seen from its segment's left side.
+  double segment_point_step_m = 0.03;
+  PointMapOptions point_map;  // the tracking map: lines fitted through the wall points
+  VectorizeOptions vectorize;  // map_server grid -> wall segments for the voting localizer
+  LocalizerOptions localizer;  // threads: set from ServerOptions::threads
+  void validate() const;       // throws InvalidArgument
+};
+
+struct TrackerOptions {
+  // Tracking: the odometry increment moves the last pose (the prior), and the scan's returns are
+  // registered point-to-line on the map's walls (engine/point_map.h). The frame is TRACKED when at
+  // least `min_inliers` of its returns agree with the map and the refinement moved the prior by at
+  // most max_correction_m / max_correction_rad (odometry drifts by centimetres between frames; a
+  // larger correction is a jump into another basin).
+  PointMatchOptions match;
+  double min_inliers = 0.5;
+  double max_correction_m = 0.5;
+  double max_correction_rad = 0.35;  // 20 degrees
+  double odometry_sigma_m = 0.1;     // the prior's standard deviation per frame (metres)
+  double odometry_sigma_rad = 0.0872664626;  // 5 degrees
+  // Frames in a row that fail to track before the session relocalizes (the frames in between are
+  // answered LOST with the odometry prediction).
+  std::size_t lost_after = 1;
+  // Relocalization (paper section 2.4): the voting localizer's best `relocalize_candidates` answers
+  // are each refined on the wall points; the one most returns agree with wins when at least
+  // `relocalize_min_inliers` do.
+  std::size_t relocalize_candidates = 8;
+  double relocalize_min_inliers = 0.6;
+  laser::SegmentExtractionOptions extraction;
+  void validate() const;  // throws InvalidArgument
+};
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";
+  // Frames computed at once (the server's task_arena; 0: all cores). The voting localizer gets as
+  // many threads.
+  int threads = 0;
+  // Relocalizations (tens of milliseconds each) run on their own threads at a lower OS priority, so
+  // that a robot being relocalized never holds up the tracking of the others (a millisecond a frame).
+  int relocalize_threads = 1;
+  // A frame larger than this (bytes on the wire) or with more rays is answered INVALID_ARGUMENT and
+  // the stream stays up. gRPC itself refuses messages above max_receive_bytes (the stream ends with
+  // RESOURCE_EXHAUSTED; other streams and the server are not affected).
+  std::size_t max_frame_bytes = 1 << 20;
+  std::size_t max_rays = 16384;
+  std::size_t max_receive_bytes = 4 << 20;
+  // On SIGINT / SIGTERM (or shutdown()): frames being computed are answered, idle streams are ended
+  // with UNAVAILABLE at once, and whatever is left after this many seconds is cancelled.
+  double shutdown_grace_s = 5.0;
+  TrackerOptions tracker;
+  ServiceMapOptions map;
+  void validate() const;  // throws InvalidArgument
+};
+
+}  // namespace selfloc::service
