@@ -35,6 +35,18 @@ int runServeCommand(int argc, char** argv) {
   app.add_option("--relocalize-threads", o.relocalize_threads,
                  "threads for relocalizations, at a lower OS priority than tracking (0: all cores)")
       ->capture_default_str();
+  app.add_option("--relocalize-scans", o.tracker.relocalize_scans,
+                 "frames since the track was lost that a relocalization localizes together (by odometry)")
+      ->capture_default_str();
+  app.add_option("--relocalize-min-scans", o.tracker.relocalize_min_scans,
+                 "frames (with odometry) seen before a relocalization is tried")
+      ->capture_default_str();
+  app.add_option("--relocalize-min-confidence", o.tracker.relocalize_min_confidence,
+                 "a relocalization less sure than this waits for the next frame (until --relocalize-scans)")
+      ->capture_default_str();
+  app.add_option("--track-min-inliers", o.tracker.min_inliers,
+                 "fraction of a frame's returns on the map's walls for it to count as tracked")
+      ->capture_default_str();
   app.add_option("--name", name, "the map's name frames may give (Frame.map); default: the file's stem");
   app.add_option("--max-frame-bytes", o.max_frame_bytes, "larger frames are answered INVALID_ARGUMENT")
       ->capture_default_str();

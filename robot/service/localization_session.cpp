@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "engine/error.h"
+#include "engine/free_space.h"
 #include "engine/point_map.h"
 #include "sensors/laser/segment_extraction.h"
 
@@ -33,6 +34,12 @@ void TrackerOptions::validate() const {
     throw InvalidArgument("tracker max_correction_* and odometry_sigma_* must be > 0");
   if (lost_after < 1) throw InvalidArgument("tracker lost_after must be >= 1");
   if (relocalize_candidates < 1) throw InvalidArgument("tracker relocalize_candidates must be >= 1");
+  if (relocalize_scans < 1) throw InvalidArgument("tracker relocalize_scans must be >= 1");
+  if (relocalize_min_scans < 1 || relocalize_min_scans > relocalize_scans)
+    throw InvalidArgument("tracker relocalize_min_scans must be in [1, relocalize_scans]");
+  fraction(relocalize_min_confidence, "relocalize_min_confidence");
+  if (!(relocalize_conflict_per_m >= 0) || !(relocalize_conflict_margin_m >= 0))
+    throw InvalidArgument("tracker relocalize_conflict_per_m and relocalize_conflict_margin_m must be >= 0");
 }
 
 void checkScan(const laser::LaserScan& s, std::size_t max_rays) {
@@ -79,27 +86,35 @@ std::optional<SessionEstimate> relocalizePoints(const ServiceMap& map, const Par
     if (starts.size() >= options.relocalize_candidates) break;
     starts.push_back(c.pose);
   }
+  // Each start refined on the wall points and scored by the returns that agree, less the map's walls
+  // the scan sees through: in a corridor the pose turned half round holds as many returns as the
+  // truth, but not the corridor's far end.
   std::vector<PointMatchResult> refined;
+  std::vector<double> score;
   for (const Pose2& s : starts) {
     PointMatchResult pm = matchScanToMap(*map.points, points, s, options.match);
-    if (pm.ok) refined.push_back(pm);
+    if (!pm.ok) continue;
+    const double seen_through = freeSpaceConflict(partial.free_space, map.segments, pm.T_map_scan.inverse(),
+                                                  options.relocalize_conflict_margin_m, 0.1);
+    score.push_back(pm.inlier_fraction - options.relocalize_conflict_per_m * seen_through);
+    refined.push_back(pm);
   }
   if (refined.empty()) return std::nullopt;
-  // Most inliers wins; ties go to the earlier start (the localizer's order).
+  // The best score wins; ties go to the earlier start (the localizer's order).
   std::size_t best = 0;
   for (std::size_t k = 1; k < refined.size(); ++k)
-    if (refined[k].inliers > refined[best].inliers) best = k;
+    if (score[k] > score[best]) best = k;
   const PointMatchResult& w = refined[best];
   if (w.inlier_fraction < options.relocalize_min_inliers) return std::nullopt;
-  std::size_t runner_up = 0;
-  for (const auto& pm : refined)
-    if (far(pm.T_map_scan, w.T_map_scan, 0.5, 0.1745329252)) runner_up = std::max(runner_up, pm.inliers);
+  double runner_up = -1.0;
+  for (std::size_t k = 0; k < refined.size(); ++k)
+    if (far(refined[k].T_map_scan, w.T_map_scan, 0.5, 0.1745329252)) runner_up = std::max(runner_up, score[k]);
   SessionEstimate e;
   e.kind = EstimateKind::Relocalized;
   e.pose = w.T_map_scan;
   e.covariance = covarianceOf(w);
   e.inlier_fraction = w.inlier_fraction;
-  e.confidence = w.inliers > 0 ? 1.0 - static_cast<double>(runner_up) / static_cast<double>(w.inliers) : 0.0;
+  e.confidence = score[best] > 0 ? std::clamp(1.0 - std::max(runner_up, 0.0) / score[best], 0.0, 1.0) : 0.0;
   return e;
 }
 
@@ -151,14 +166,20 @@ std::optional<SessionEstimate> LocalizationSession::track(const SessionFrame& fr
       last_motion_ = relativePose(previous, *out.pose);
       pose_ = out.pose;
       failures_ = 0;
+      history_.clear();
       return out;
     }
+    // The frames of the lost track may be from elsewhere (a kidnap): start the history afresh.
+    if (failures_ == 0) history_.clear();
     if (++failures_ < options_.lost_after) {
       out.kind = EstimateKind::Lost;
       out.pose = pose_ = predicted;
       return out;
     }
   }
+  if (frame.relocalize) history_.clear();
+  history_.push_back(Seen{p.partial, p.points, frame.odometry});
+  while (history_.size() > options_.relocalize_scans) history_.pop_front();
   pending_ = std::move(p);
   return std::nullopt;
 }
@@ -169,7 +190,25 @@ SessionEstimate LocalizationSession::relocalize(const SessionFrame& frame) {
   }
   Pending p = std::move(*pending_);
   pending_.reset();
-  if (auto r = relocalizePoints(*map_, p.partial, p.points, options_)) {
+  // The frames seen since the track was lost, placed around this one by their odometry.
+  PartialMap partial = p.partial;
+  ScanPoints points = p.points;
+  for (std::size_t k = 0; k + 1 < history_.size(); ++k) {
+    const Seen& h = history_[k];
+    if (!h.odometry || !frame.odometry) continue;
+    const Pose2 T = relativePose(*frame.odometry, *h.odometry);
+    for (const Segment& s : h.partial.segments) partial.segments.push_back(s.transformed(T));
+    const ScanPoints moved = h.points.transformed(T);
+    points.points.insert(points.points.end(), moved.points.begin(), moved.points.end());
+    points.view.insert(points.view.end(), moved.view.begin(), moved.view.end());
+  }
+  std::optional<SessionEstimate> r;
+  if (!frame.odometry || history_.size() >= options_.relocalize_min_scans)
+    r = relocalizePoints(*map_, partial, points, options_);
+  if (r && r->confidence < options_.relocalize_min_confidence && history_.size() < options_.relocalize_scans)
+    r.reset();  // ambiguous: wait for the next frame to tell the places apart
+  if (r) {
+    history_.clear();
     tracking_ = true;
     failures_ = 0;
     last_motion_ = Pose2();

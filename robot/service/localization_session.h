@@ -7,6 +7,7 @@
 // each frame, one at a time. Sessions share only the read-only map, so any number run in parallel.
 #include <Eigen/Core>
 #include <cstddef>
+#include <deque>
 #include <memory>
 #include <optional>
 
@@ -77,6 +78,14 @@ class LocalizationSession {
     ScanPoints points;
   };
   std::optional<Pending> pending_;
+  // The frames since the track was lost (or since the start), newest last, at most
+  // options_.relocalize_scans: a relocalization localizes them together, placed by their odometry.
+  struct Seen {
+    PartialMap partial;
+    ScanPoints points;
+    std::optional<Pose2> odometry;
+  };
+  std::deque<Seen> history_;
 };
 
 }  // namespace selfloc::service

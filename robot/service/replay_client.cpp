@@ -173,6 +173,7 @@ ReplayReport replayLog(const laser::CarmenLog& log, const ReplayOptions& o,
             if (r.has_pose) r.pose = fromProto(e.pose());
             r.latency_ms = std::chrono::duration<double, std::milli>(now - run.sent[s]).count();
             r.server_ms = e.server_ms();
+            r.confidence = e.confidence();
             ++answered;
             ++answered_total;
           }
@@ -359,7 +360,7 @@ std::string replayJson(const ReplayReport& r, bool with_frames) {
     for (const FrameRecord& f : r.frames) {
       nlohmann::json x{{"robot", f.robot},     {"log_index", f.log_index}, {"sent_index", f.sent_index},
                        {"answered", f.answered}, {"kind", f.kind},         {"latency_ms", f.latency_ms},
-                       {"server_ms", f.server_ms}, {"trans_err_m", f.trans_err_m}, {"rot_err_deg", f.rot_err_deg}};
+                       {"server_ms", f.server_ms}, {"confidence", f.confidence}, {"trans_err_m", f.trans_err_m}, {"rot_err_deg", f.rot_err_deg}};
       if (f.has_pose) x["pose"] = {f.pose.x, f.pose.y, f.pose.theta};
       if (!f.error.empty()) x["error"] = f.error;
       fs.push_back(x);

@@ -49,6 +49,7 @@ struct FrameRecord {
   Pose2 pose;                    // the answer, map frame
   double latency_ms = 0.0;       // client-side, send to answer
   double server_ms = 0.0;
+  double confidence = 0.0;
   double trans_err_m = -1.0;     // after alignment; -1 without a pose
   double rot_err_deg = -1.0;
 };

@@ -37,10 +37,24 @@ struct TrackerOptions {
   // answered LOST with the odometry prediction).
   std::size_t lost_after = 1;
   // Relocalization (paper section 2.4): the voting localizer's best `relocalize_candidates` answers
-  // are each refined on the wall points; the one most returns agree with wins when at least
-  // `relocalize_min_inliers` do.
+  // are each refined on the wall points and scored by the fraction of returns that agree less
+  // relocalize_conflict_per_m for every metre of map wall lying deeper than
+  // relocalize_conflict_margin_m inside the space the scan saw free; the best wins when at least
+  // `relocalize_min_inliers` of the returns agree with it.
   std::size_t relocalize_candidates = 8;
   double relocalize_min_inliers = 0.6;
+  double relocalize_conflict_per_m = 0.05;
+  double relocalize_conflict_margin_m = 0.3;
+  // One scan is often ambiguous (intel's first scan fits a corridor turned half round better than the
+  // truth). A relocalization takes the last `relocalize_scans` frames since the track was lost (or
+  // since the start), placed by their odometry, as one partial map, and is accepted when its
+  // confidence (1 - the best distinct runner-up's score / the winner's) is at least
+  // `relocalize_min_confidence`, or when that many frames have been tried; until then the frames are
+  // answered LOST. Fewer than `relocalize_min_scans` frames (with odometry) are not tried at all: on
+  // intel two scans turning on the spot were placed 20 m off with a confident score, three are right.
+  std::size_t relocalize_scans = 5;
+  std::size_t relocalize_min_scans = 3;
+  double relocalize_min_confidence = 0.1;
   laser::SegmentExtractionOptions extraction;
   void validate() const;  // throws InvalidArgument
 };
