@@ -35,6 +35,9 @@ int runReplayCommand(int argc, char** argv) {
   app.add_option("--frames", o.frames, "at most N frames per robot (0: the whole log)")->capture_default_str();
   app.add_option("--skip-ahead", skip,
                  "AT:COUNT: after log frame AT jump COUNT frames ahead with the odometry unchanged (a kidnap)");
+  app.add_option("--start-spread", o.start_spread_s,
+                 "start the robots spread over this many seconds (0: over one frame period)")
+      ->capture_default_str();
   app.add_flag("--no-stagger", no_stagger, "start every robot at once instead of spread over one period");
   app.add_option("--json", json_path, "write the figures as JSON");
   app.add_flag("--frames-json", frames_json, "with --json: every frame's answer too");

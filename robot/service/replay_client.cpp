@@ -73,6 +73,7 @@ void ReplayOptions::validate() const {
   if (rate > 0 && hz > 0) throw InvalidArgument("--rate and --hz exclude each other");
   if (robots < 1 || robots > 1000) throw InvalidArgument("--robots must be in [1, 1000]");
   if (!(connect_timeout_s > 0) || !(answer_timeout_s > 0)) throw InvalidArgument("timeouts must be > 0");
+  if (!(start_spread_s >= 0)) throw InvalidArgument("--start-spread must be >= 0");
   if (!(fix_tolerance_m > 0)) throw InvalidArgument("fix tolerance must be > 0");
 }
 
@@ -184,7 +185,9 @@ ReplayReport replayLog(const laser::CarmenLog& log, const ReplayOptions& o,
         cv.notify_all();
       });
       const auto t0 = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                         o.stagger ? first_period * static_cast<double>(k) / static_cast<double>(o.robots) : 0.0));
+                                         o.stagger ? (o.start_spread_s > 0 ? o.start_spread_s : first_period) * static_cast<double>(k) /
+                                                       static_cast<double>(o.robots)
+                                                 : 0.0));
       bool ok = true;
       for (std::size_t s = 0; s < n && ok; ++s) {
         if (lockstep) {

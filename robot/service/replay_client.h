@@ -24,8 +24,10 @@ struct ReplayOptions {
   double hz = 0.0;
   std::size_t robots = 1;
   std::size_t frames = 0;  // per robot, 0: the whole log
-  // Spread the robots' first frames over one frame period (robots are not synchronized).
+  // Spread the robots' first frames over one frame period (robots are not synchronized), or over
+  // start_spread_s seconds when > 0 (robots that do not all boot at the same instant).
   bool stagger = true;
+  double start_spread_s = 0.0;
   // Kidnapping: after sending log frame `skip_at`, jump `skip_count` frames ahead. The odometry is
   // re-based so that it shows no motion over the jump (the robot was carried).
   std::optional<std::size_t> skip_at;

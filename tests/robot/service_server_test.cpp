@@ -46,8 +46,13 @@ TEST(ServiceServer, StreamsTheOfficeLogAndEveryPoseIsNearTheTruth) {
     ASSERT_TRUE(stream->Read(&e)) << "frame " << k;
     EXPECT_EQ(e.sequence(), k);
     EXPECT_DOUBLE_EQ(e.stamp(), log.scans[k].stamp);
+    if (k < 2) {  // the first relocalization takes three frames (TrackerOptions::relocalize_min_scans)
+      EXPECT_EQ(e.kind(), v1::LOST);
+      EXPECT_FALSE(e.has_pose());
+      continue;
+    }
     ASSERT_TRUE(e.kind() == v1::TRACKED || e.kind() == v1::RELOCALIZED) << k << ": " << e.DebugString();
-    if (k == 0) EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+    if (k == 2) EXPECT_EQ(e.kind(), v1::RELOCALIZED);
     ASSERT_TRUE(e.has_pose());
     EXPECT_LT(std::hypot(e.pose().x() - log.scans[k].pose.x, e.pose().y() - log.scans[k].pose.y), 0.1) << k;
     EXPECT_LT(std::abs(wrapAngle(e.pose().theta() - log.scans[k].pose.theta)), degToRad(2)) << k;
@@ -102,11 +107,13 @@ TEST(ServiceServer, BadFramesAreAnsweredInvalidArgumentAndTheStreamStaysUp) {
     EXPECT_EQ(e.sequence(), frame.sequence());
   }
   // The stream still localizes, and the map's name is accepted.
-  auto good = officeFrame(0);
-  good.set_map("office");
-  ASSERT_TRUE(stream->Write(good));
   v1::Estimate e;
-  ASSERT_TRUE(stream->Read(&e));
+  for (std::size_t k = 0; k < 3; ++k) {
+    auto good = officeFrame(k);
+    good.set_map("office");
+    ASSERT_TRUE(stream->Write(good));
+    ASSERT_TRUE(stream->Read(&e));
+  }
   EXPECT_EQ(e.kind(), v1::RELOCALIZED);
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
@@ -192,7 +199,8 @@ TEST(ServiceServer, MalformedAndOversizedBytesAreAnsweredOnTheSameStream) {
   ASSERT_TRUE(raw.write(officeFrame(0).SerializeAsString()));
   e = raw.read();
   ASSERT_TRUE(e);
-  EXPECT_EQ(e->kind(), v1::RELOCALIZED);
+  EXPECT_EQ(e->kind(), v1::LOST);  // a good frame, the first of the relocalization's three
+  EXPECT_EQ(e->sequence(), 0u);
 }
 
 TEST(ServiceServer, TwentyRobotsAndOneThatDiesMidStreamNothingIsLost) {
@@ -225,9 +233,9 @@ TEST(ServiceServer, TwentyRobotsAndOneThatDiesMidStreamNothingIsLost) {
   EXPECT_EQ(r.dropped, 0u);
   EXPECT_EQ(r.errors, 0u);
   EXPECT_TRUE(r.stream_errors.empty()) << r.stream_errors.front();
-  EXPECT_EQ(r.lost, 0u);
+  EXPECT_EQ(r.lost, 2u * 20u);  // the first two frames of each robot (relocalize_min_scans)
   EXPECT_LT(r.median_trans_err_m, 0.05);
-  EXPECT_EQ(r.first_fix_frame, 0);
+  EXPECT_EQ(r.first_fix_frame, 2);
   // Every session is gone once its client is.
   for (int i = 0; i < 100 && server.counts().sessions_open > 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -277,9 +285,13 @@ TEST(ServiceServer, ShutdownAnswersTheFrameInFlightThenEndsTheStream) {
   grpc::ClientContext ctx;
   setDeadline(ctx);
   auto stream = stub->Localize(&ctx);
-  ASSERT_TRUE(stream->Write(officeFrame(0)));  // a relocalization: the slow kind
-  std::thread stopper([&] { server->shutdown(); });
   v1::Estimate e;
+  for (std::size_t k = 0; k < 2; ++k) {
+    ASSERT_TRUE(stream->Write(officeFrame(k)));
+    ASSERT_TRUE(stream->Read(&e));
+  }
+  ASSERT_TRUE(stream->Write(officeFrame(2)));  // a relocalization: the slow kind
+  std::thread stopper([&] { server->shutdown(); });
   // Either the frame reached the server before the shutdown (then it is answered) or the stream is
   // refused; never a frame taken and dropped.
   const bool answered = stream->Read(&e);
@@ -289,7 +301,7 @@ TEST(ServiceServer, ShutdownAnswersTheFrameInFlightThenEndsTheStream) {
   EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE) << st.error_message();
   stopper.join();
   const auto c = server->counts();
-  EXPECT_EQ(c.frames, answered ? 1u : 0u);
+  EXPECT_EQ(c.frames, answered ? 3u : 2u);
   server.reset();
   EXPECT_FALSE(service::waitForServing(address, 0.3));
 }

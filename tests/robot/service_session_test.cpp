@@ -26,6 +26,11 @@ TEST(ServiceSession, TracksTheOfficeLogWithinCentimetresOfTheTruth) {
     f.scan = log.scans[k].scan;
     f.odometry = log.scans[k].odom;
     const service::SessionEstimate e = session.process(f);
+    if (k < 2) {  // relocalize_min_scans: the first relocalization takes three frames
+      EXPECT_EQ(e.kind, EstimateKind::Lost) << "frame " << k;
+      EXPECT_FALSE(e.pose);
+      continue;
+    }
     ASSERT_NE(e.kind, EstimateKind::Lost) << "frame " << k;
     ASSERT_TRUE(e.pose);
     // The map is in the log's frame (built from its reference poses): no alignment needed.
@@ -36,9 +41,9 @@ TEST(ServiceSession, TracksTheOfficeLogWithinCentimetresOfTheTruth) {
     worst = std::max(worst, err);
     tracked += e.kind == EstimateKind::Tracked;
     relocalized += e.kind == EstimateKind::Relocalized;
-    if (k == 0) EXPECT_EQ(e.kind, EstimateKind::Relocalized) << "no initial pose: the first frame is relocalized";
+    if (k == 2) EXPECT_EQ(e.kind, EstimateKind::Relocalized) << "no initial pose: the third frame is relocalized";
   }
-  EXPECT_GE(tracked, frames - 3) << "tracked " << tracked << ", relocalized " << relocalized;
+  EXPECT_GE(tracked, frames - 5) << "tracked " << tracked << ", relocalized " << relocalized;
   RecordProperty("worst_error_m", std::to_string(worst));
 }
 
@@ -50,7 +55,8 @@ TEST(ServiceSession, AKidnappedRobotIsRelocalized) {
     service::SessionFrame f;
     f.scan = log.scans[k].scan;
     f.odometry = log.scans[k].odom;
-    ASSERT_NE(session.process(f).kind, EstimateKind::Lost);
+    const auto kind = session.process(f).kind;
+    if (k >= 2) ASSERT_NE(kind, EstimateKind::Lost) << k;
   }
   // Carried 250 frames ahead: the odometry says it did not move.
   const Pose2 rebase = log.scans[19].odom * log.scans[270].odom.inverse();
@@ -66,7 +72,7 @@ TEST(ServiceSession, AKidnappedRobotIsRelocalized) {
       break;
     }
   }
-  EXPECT_GE(recovered_after, 1u);
+  EXPECT_GE(recovered_after, 3u);  // the failing frame and the next start the history afresh
   EXPECT_LE(recovered_after, 5u);
 }
 
@@ -74,13 +80,17 @@ TEST(ServiceSession, RelocalizeRequestForgetsTheTrack) {
   const auto& log = testing::officeLog();
   service::LocalizationSession session(testing::officeMap(), {});
   service::SessionFrame f;
-  f.scan = log.scans[0].scan;
-  f.odometry = log.scans[0].odom;
-  EXPECT_EQ(session.process(f).kind, EstimateKind::Relocalized);
-  f.scan = log.scans[1].scan;
-  f.odometry = log.scans[1].odom;
+  for (std::size_t k = 0; k < 3; ++k) {
+    f.scan = log.scans[k].scan;
+    f.odometry = log.scans[k].odom;
+    EXPECT_EQ(session.process(f).kind, k < 2 ? EstimateKind::Lost : EstimateKind::Relocalized) << k;
+  }
+  f.scan = log.scans[3].scan;
+  f.odometry = log.scans[3].odom;
   EXPECT_EQ(session.process(f).kind, EstimateKind::Tracked);
+  // A frame without odometry is relocalized alone (its history cannot be placed).
   f.relocalize = true;
+  f.odometry.reset();
   EXPECT_EQ(session.process(f).kind, EstimateKind::Relocalized);
 }
 
