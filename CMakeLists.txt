@@ -41,6 +41,18 @@ find_package(fmt REQUIRED)
 find_package(CycloneDDS REQUIRED)  # robot/coop: the robots of `selfloc coop robot` talk over DDS
 # The floor camera (sensors/floorcam, sensors/sim/floorcam_render): images, contours, homographies.
 # The omnidirectional camera (issue 13): images, MIRROR.yaml, JSON, CLI.
+# gRPC + protobuf for the live service (robot/service): Debian 12 ships gRPCConfig.cmake; elsewhere
+# pkg-config's grpc++ is the fallback.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG QUIET)
+if(TARGET gRPC::grpc++)
+  set(SELFLOC_GRPCPP gRPC::grpc++)
+else()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(GRPCPP REQUIRED IMPORTED_TARGET grpc++)
+  set(SELFLOC_GRPCPP PkgConfig::GRPCPP)
+endif()
+set(SELFLOC_PROTOBUF protobuf::libprotobuf)
 
 add_subdirectory(engine)
 add_subdirectory(sensors)

@@ -31,6 +31,8 @@
 #include "robot/cli/coop_command.h"
 #include "robot/cli/floorcam_command.h"
 #include "robot/cli/omni_command.h"
+#include "robot/cli/replay_command.h"
+#include "robot/cli/serve_command.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 #include "sensors/sim/laser_sim.h"
@@ -560,6 +562,8 @@ const cli::CommandGroup kGroups[] = {
      }},
     {"floorcam", "floor camera: calibrate, simulate (paper section 2)", cli::runFloorcamCommand},
     {"omni", "omnidirectional camera: edges, simulate, bench (CAMERA.md section 2)", cli::runOmniCommand},
+    {"serve", "live localization service over gRPC (robot/service/selfloc.proto)", cli::runServeCommand},
+    {"replay", "streams a log into a running service as live robots; latency and errors", cli::runReplayCommand},
 };
 
 void printUsage(std::FILE* f) {
