@@ -39,8 +39,6 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CycloneDDS REQUIRED)  # robot/coop: the robots of `selfloc coop robot` talk over DDS
-# The floor camera (sensors/floorcam, sensors/sim/floorcam_render): images, contours, homographies.
-# The omnidirectional camera (issue 13): images, MIRROR.yaml, JSON, CLI.
 # gRPC + protobuf for the live service (robot/service): Debian 12 ships gRPCConfig.cmake; elsewhere
 # pkg-config's grpc++ is the fallback.
 find_package(Protobuf REQUIRED)

@@ -1,39 +1,41 @@
 # selfloc::sensors: raw sensor data -> engine inputs. May include engine/, never robot/.
+# laser/ (scans, CARMEN logs, segments: paper section 4), floorcam/ (section 2), omni/ (section 3),
+# sim/ (the worlds the project renders itself for tests and demos).
 add_library(selfloc_sensors
   laser/scan.cpp
   laser/carmen_log.cpp
   laser/segment_extraction.cpp
   laser/odometry.cpp
-  sim/floor_plan.cpp
-  sim/laser_sim.cpp
-  floorcam/dynamic_threshold.cpp
-  floorcam/floor_analysis.cpp
-  floorcam/hsl.cpp
-  floorcam/opencv_moments.cpp
-  floorcam/floor_mapping.cpp
-  floorcam/free_floor_polygon.cpp
-  sim/floorcam_render.cpp
   floorcam/calibration.cpp
   floorcam/calibration_io.cpp
+  floorcam/dynamic_threshold.cpp
+  floorcam/floor_analysis.cpp
+  floorcam/floor_mapping.cpp
+  floorcam/free_floor_polygon.cpp
   floorcam/homography_estimation.cpp
+  floorcam/hsl.cpp
   floorcam/image_io.cpp
+  floorcam/opencv_moments.cpp
   floorcam/square_detection.cpp
-)
-add_library(selfloc::sensors ALIAS selfloc_sensors)
-target_link_libraries(selfloc_sensors PUBLIC selfloc::engine ${OpenCV_LIBS} PRIVATE ZLIB::ZLIB yaml-cpp  omni/edge_tracker.cpp
-  omni/triangulation.cpp
-  omni/omni_localizer.cpp
-  omni/drive_dir.cpp
-)
   omni/mirror_model.cpp
   omni/panorama.cpp
   omni/radial_edges.cpp
   omni/edge_scoring.cpp
+  omni/edge_tracker.cpp
+  omni/triangulation.cpp
+  omni/omni_localizer.cpp
+  omni/drive_dir.cpp
+  sim/floor_plan.cpp
+  sim/laser_sim.cpp
+  sim/floorcam_render.cpp
   sim/omni_plan.cpp
   sim/omni_render.cpp
   sim/omni_drive.cpp
-# omni/ and sim/omni_render: OpenCV in their headers (images), yaml-cpp and fmt inside.
-target_link_libraries(selfloc_sensors PUBLIC opencv_core opencv_imgproc PRIVATE yaml-cpp fmt::fmt)
+)
+add_library(selfloc::sensors ALIAS selfloc_sensors)
+# The cameras' images are OpenCV matrices in their headers; yaml-cpp reads CALIB.yaml and MIRROR.yaml.
+target_link_libraries(selfloc_sensors PUBLIC selfloc::engine opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
+                      PRIVATE ZLIB::ZLIB yaml-cpp fmt::fmt)
 target_include_directories(selfloc_sensors SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # PCL is slow to compile: it is confined to this one translation unit and its own target.
