@@ -1,6 +1,11 @@
 # The Python module `selfloc` (pybind11), built into build/python/ so that
 #   PYTHONPATH=build/python python3 -c 'import selfloc'
 # works from the repository root. Its tests (tests/test_selfloc.py, unittest) run under ctest.
+# Debian's python3-numpy, python3-dev and pybind11-dev belong to /usr/bin/python3: prefer it over
+# another interpreter earlier on PATH (pyenv, a virtualenv without numpy).
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
 find_package(Python3 COMPONENTS Interpreter Development REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(selfloc_python selfloc_module.cpp)

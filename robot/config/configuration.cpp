@@ -60,7 +60,7 @@ class Reader {
 
   // The top level of the file: plain keys and sections, read by the caller.
   YAML::Node child(const char* key) {
-    if (!node_ || !node_.IsMap()) return YAML::Node();
+    if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
     const YAML::Node& c = node_;  // const: operator[] must not insert
     YAML::Node n = c[key];
     if (n) seen_.insert(key);

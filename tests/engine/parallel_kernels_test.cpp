@@ -64,7 +64,9 @@ TEST(ParallelKernels, EvaluationEqualsTheSerialReferenceAtEveryThreadCount) {
       // The same candidate at each rank, unless the reference's sums tie it with a neighbour to rounding.
       const bool tied = (k > 0 && std::abs(ref[k - 1].measure - ref[k].measure) < 1e-9) ||
                         (k + 1 < ref.size() && std::abs(ref[k + 1].measure - ref[k].measure) < 1e-9);
-      if (!tied) EXPECT_EQ(got[k].index, ref[k].index) << t << " threads, rank " << k;
+      if (!tied) {
+        EXPECT_EQ(got[k].index, ref[k].index) << t << " threads, rank " << k;
+      }
     }
     if (t > 1) {
       o.threads = 1;

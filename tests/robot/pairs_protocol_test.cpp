@@ -324,6 +324,7 @@ laser::CarmenLog* RunPairsOffice::log_ = nullptr;
 TEST_F(RunPairsOffice, LimitTwentyGivesTwentyOutcomesWithReferenceTruth) {
   PairsOptions o;
   o.limit = 20;
+  o.threads = 1;
   std::size_t calls = 0, last_done = 0, last_total = 0;
   const PairsReport r = runPairs(*log_, o, [&](std::size_t done, std::size_t total) {
     ++calls;
