@@ -99,26 +99,32 @@ void momentFilter(const MomentImage& moments, const FloorSample& sample, cv::Mat
 
 void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, const cv::Mat& fx,
                     const FloorSample& sample, const LightnessSurface& reference,
-                    const FloorThresholdOptions& o, cv::Mat& mask) {
+                    const FloorThresholdOptions& o, cv::Mat& mask, int stride) {
   mask.create(l.rows, l.cols, CV_8U);
+  const int step = std::max(1, stride);
   const float l_st = static_cast<float>(o.l_static), l_dy = static_cast<float>(o.l_dynamic * sample.l_spread);
   const float s_st = static_cast<float>(o.s_static), s_dy = static_cast<float>(o.s_dynamic * sample.s_spread);
   const float h_st = static_cast<float>(o.h_static_deg), h_dy = static_cast<float>(o.h_dynamic * sample.h_spread_deg);
   const float s_ref = static_cast<float>(sample.s), h_ref = static_cast<float>(sample.h_deg);
-  const float min_sat = static_cast<float>(o.min_saturation_for_hue), min_fx = static_cast<float>(o.min_filter);
-  const bool hue = sample.has_hue;
-  for (int v = 0; v < l.rows; ++v) {
+  const float min_sat = sample.has_hue ? static_cast<float>(o.min_saturation_for_hue) : 2.0f;  // 2: never
+  const float min_fx = static_cast<float>(o.min_filter);
+  const float xs = 2.0f / static_cast<float>(std::max(1, l.cols - 1));
+  for (int v = 0; v < l.rows; v += step) {
     const float *lp = l.ptr<float>(v), *sp = s.ptr<float>(v), *hp = h_deg.ptr<float>(v), *fp = fx.ptr<float>(v);
-    // The reference lightness along the row: a quadratic in u, evaluated incrementally would drift;
-    // evaluate per pixel (cheap next to the rest).
     std::uint8_t* out = mask.ptr<std::uint8_t>(v);
-    for (int u = 0; u < l.cols; ++u) {
+    // The reference lightness along the row is a quadratic in x = 2 u / (W - 1) - 1.
+    const double y = 2.0 * v / std::max(1, l.rows - 1) - 1.0;
+    const auto& c = reference.c;
+    const float a0 = static_cast<float>(c[0] + c[2] * y + c[5] * y * y), a1 = static_cast<float>(c[1] + c[4] * y),
+                a2 = static_cast<float>(c[3]);
+    for (int u = 0; u < l.cols; u += step) {
       const float f = fp[u];
-      const float l_ref = static_cast<float>(reference.at(u, v));
-      bool free = f >= min_fx && std::abs(lp[u] - l_ref) <= l_st + l_dy * f &&
-                  std::abs(sp[u] - s_ref) <= s_st + s_dy * f;
-      if (free && hue && sp[u] >= min_sat) free = hueDistance(hp[u], h_ref) <= h_st + h_dy * f;
-      out[u] = free ? 255 : 0;
+      const float x = static_cast<float>(u) * xs - 1.0f;
+      const float l_ref = a0 + x * (a1 + x * a2);
+      const float dh0 = std::abs(hp[u] - h_ref), dh = std::min(dh0, 360.0f - dh0);
+      const bool ok = (f >= min_fx) & (std::abs(lp[u] - l_ref) <= l_st + l_dy * f) &
+                      (std::abs(sp[u] - s_ref) <= s_st + s_dy * f) & ((sp[u] < min_sat) | (dh <= h_st + h_dy * f));
+      out[u] = ok ? 255 : 0;
     }
   }
 }

@@ -25,10 +25,11 @@ FloorSample measureFloorSample(const cv::Mat& h_deg, const cv::Mat& s, const cv:
 void momentFilter(const MomentImage& moments, const FloorSample& sample, cv::Mat& fx);
 
 // The binary test: 255 where L, H and S are within their thresholds of the reference and
-// fx >= min_filter, 0 elsewhere.
+// fx >= min_filter, 0 elsewhere. With stride > 1 only every stride-th row and column is written (the
+// first pass, which only feeds fitLightness at that stride); the other pixels are left as they were.
 void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, const cv::Mat& fx,
                     const FloorSample& sample, const LightnessSurface& reference,
-                    const FloorThresholdOptions& options, cv::Mat& mask);
+                    const FloorThresholdOptions& options, cv::Mat& mask, int stride = 1);
 
 // Least-squares quadratic surface of L over the pixels of `mask` that are 255, every `stride`-th row
 // and column. Returns the constant `fallback` surface when fewer than 64 pixels are free.

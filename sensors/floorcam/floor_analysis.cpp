@@ -17,30 +17,47 @@ namespace {
 
 void fail(const std::string& what) { throw InvalidArgument("floor analysis: " + what); }
 
+// Per label of a component image: its pixel count and whether it touches the image border. (OpenCV's
+// connectedComponentsWithStats costs ten times the labelling itself; this is one pass.)
+void labelAreas(const cv::Mat& labels, int n, std::vector<int>& area, std::vector<std::uint8_t>& border) {
+  area.assign(static_cast<std::size_t>(n), 0);
+  border.assign(static_cast<std::size_t>(n), 0);
+  for (int v = 0; v < labels.rows; ++v) {
+    const int* lp = labels.ptr<int>(v);
+    for (int u = 0; u < labels.cols; ++u) ++area[static_cast<std::size_t>(lp[u])];
+    if (v == 0 || v == labels.rows - 1)
+      for (int u = 0; u < labels.cols; ++u) border[static_cast<std::size_t>(lp[u])] = 1;
+    border[static_cast<std::size_t>(lp[0])] = 1;
+    border[static_cast<std::size_t>(lp[labels.cols - 1])] = 1;
+  }
+}
+
 // Free blobs smaller than min_area are made obstacles (except the one holding the sample), obstacle
-// blobs smaller than min_area that do not touch the border are made free. Returns the label image of
-// the free components and the label of the sample's component (0: none).
-int cleanRegions(cv::Mat& mask, const cv::Rect& sample, int min_area, cv::Mat& labels) {
-  cv::Mat stats, centroids;
+// blobs smaller than min_area that do not touch the border are made free. Leaves in `labels` the free
+// components and returns the label of the sample's component (0: none).
+int cleanRegions(cv::Mat& mask, const cv::Rect& sample, int min_area, cv::Mat& labels, cv::Mat& obstacles) {
+  std::vector<int> area;
+  std::vector<std::uint8_t> border;
   // Obstacle holes first, so a filled hole joins its free surroundings.
   if (min_area > 0) {
-    cv::Mat obstacles = mask == 0;
-    const int n = cv::connectedComponentsWithStats(obstacles, labels, stats, centroids, 4, CV_32S);
+    cv::compare(mask, 0, obstacles, cv::CMP_EQ);
+    const int n = cv::connectedComponents(obstacles, labels, 8, CV_32S);
+    labelAreas(labels, n, area, border);
     std::vector<std::uint8_t> fill(static_cast<std::size_t>(n), 0);
+    bool any = false;
     for (int i = 1; i < n; ++i) {
-      const int x = stats.at<int>(i, cv::CC_STAT_LEFT), y = stats.at<int>(i, cv::CC_STAT_TOP);
-      const int w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-      const bool border = x == 0 || y == 0 || x + w == mask.cols || y + h == mask.rows;
-      fill[static_cast<std::size_t>(i)] = !border && stats.at<int>(i, cv::CC_STAT_AREA) < min_area;
+      fill[static_cast<std::size_t>(i)] = !border[static_cast<std::size_t>(i)] && area[static_cast<std::size_t>(i)] < min_area;
+      any = any || fill[static_cast<std::size_t>(i)];
     }
-    for (int v = 0; v < mask.rows; ++v) {
-      const int* lp = labels.ptr<int>(v);
-      std::uint8_t* mp = mask.ptr<std::uint8_t>(v);
-      for (int u = 0; u < mask.cols; ++u)
-        if (lp[u] && fill[static_cast<std::size_t>(lp[u])]) mp[u] = 255;
-    }
+    if (any)
+      for (int v = 0; v < mask.rows; ++v) {
+        const int* lp = labels.ptr<int>(v);
+        std::uint8_t* mp = mask.ptr<std::uint8_t>(v);
+        for (int u = 0; u < mask.cols; ++u)
+          if (fill[static_cast<std::size_t>(lp[u])]) mp[u] = 255;
+      }
   }
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
   // The sample's component: the one with most pixels inside the sample square.
   std::vector<int> in_sample(static_cast<std::size_t>(n), 0);
   for (int v = sample.y; v < sample.y + sample.height; ++v) {
@@ -51,10 +68,11 @@ int cleanRegions(cv::Mat& mask, const cv::Rect& sample, int min_area, cv::Mat& l
   for (int i = 1; i < n; ++i)
     if (in_sample[static_cast<std::size_t>(i)] > (best ? in_sample[static_cast<std::size_t>(best)] : 0)) best = i;
   if (min_area > 0) {
+    labelAreas(labels, n, area, border);
     std::vector<std::uint8_t> drop(static_cast<std::size_t>(n), 0);
     bool any = false;
     for (int i = 1; i < n; ++i)
-      if (i != best && stats.at<int>(i, cv::CC_STAT_AREA) < min_area) {
+      if (i != best && area[static_cast<std::size_t>(i)] < min_area) {
         drop[static_cast<std::size_t>(i)] = 1;
         any = true;
       }
@@ -122,52 +140,65 @@ FloorAnalysis FloorAnalyzer::analyze(const cv::Mat& bgr) {
     fail("the image (" + std::to_string(bgr.cols) + " x " + std::to_string(bgr.rows) +
          ") is smaller than the floor sample square (" + std::to_string(options_.sample_size_px) + " px)");
   const auto t0 = std::chrono::steady_clock::now();
+  auto lap = [last = t0]() mutable {
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+    return ms;
+  };
+  FloorAnalysis out;
   const ImageView8 view{bgr.data, bgr.cols, bgr.rows, 3, static_cast<std::ptrdiff_t>(bgr.step[0])};
   // Eq. 9, then the new image (the window means) in HSL.
   if (options_.sparse_moments)
     kernel_.sparse(view, moments_);
   else
     kernel_.dense(view, moments_);
+  out.stage_ms.moments = lap();
   h_.create(bgr.rows, bgr.cols, CV_32F);
   s_.create(bgr.rows, bgr.cols, CV_32F);
   l_.create(bgr.rows, bgr.cols, CV_32F);
   bgrToHsl(moments_.mean.data(), static_cast<std::size_t>(bgr.rows) * bgr.cols, h_.ptr<float>(), s_.ptr<float>(),
            l_.ptr<float>());
   const cv::Rect sample_rect = floorSampleRect(bgr.cols, bgr.rows, options_.sample_size_px);
-  FloorAnalysis out;
+  out.stage_ms.hsl = lap();
   out.sample = measureFloorSample(h_, s_, l_, moments_, sample_rect, options_.threshold);
   momentFilter(moments_, out.sample, fx_);  // eq. 10
   LightnessSurface reference;
   reference.width = bgr.cols;
   reference.height = bgr.rows;
   reference.c[0] = out.sample.l;
-  thresholdFloor(h_, s_, l_, fx_, out.sample, reference, options_.threshold, out.mask);
-  if (options_.threshold.illumination_fit) {
-    reference = fitLightness(l_, out.mask, 4, out.sample.l);
+  constexpr int kFitStride = 4;  // the first pass and the fit look at every 4th row and column
+  const bool fit = options_.threshold.illumination_fit;
+  thresholdFloor(h_, s_, l_, fx_, out.sample, reference, options_.threshold, out.mask, fit ? kFitStride : 1);
+  if (fit) {
+    reference = fitLightness(l_, out.mask, kFitStride, out.sample.l);
     // Anchor the surface at the sample: its value there is what the sample measured.
     const double at_sample = reference.at(sample_rect.x + sample_rect.width / 2.0, sample_rect.y + sample_rect.height / 2.0);
     reference.c[0] += out.sample.l - at_sample;
     thresholdFloor(h_, s_, l_, fx_, out.sample, reference, options_.threshold, out.mask);
   }
+  out.stage_ms.threshold = lap();
   // Filtering of the binary image.
   if (options_.morphology_px > 1) {
     const cv::Mat k = cv::getStructuringElement(cv::MORPH_RECT, {options_.morphology_px, options_.morphology_px});
     cv::morphologyEx(out.mask, out.mask, cv::MORPH_OPEN, k);
     cv::morphologyEx(out.mask, out.mask, cv::MORPH_CLOSE, k);
   }
-  cv::Mat labels;
-  const int sample_label = cleanRegions(out.mask, sample_rect, options_.min_region_px, labels);
+  const int sample_label =
+      cleanRegions(out.mask, sample_rect, options_.min_region_px, labels_, region_);
+  out.stage_ms.filtering = lap();
   out.free_fraction = static_cast<double>(cv::countNonZero(out.mask)) / static_cast<double>(out.mask.total());
   if (sample_label > 0) {
-    const cv::Mat region = labels == sample_label;
+    cv::compare(labels_, sample_label, region_, cv::CMP_EQ);
     std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(region, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::findContours(region_, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
     std::size_t best = 0;
     for (std::size_t i = 1; i < contours.size(); ++i)
       if (cv::contourArea(contours[i]) > cv::contourArea(contours[best])) best = i;
     if (!contours.empty()) cv::approxPolyDP(contours[best], out.polygon_px, options_.polygon_epsilon_px, true);
     if (out.polygon_px.size() < 3) out.polygon_px.clear();
   }
+  out.stage_ms.polygon = lap();
   out.analyze_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

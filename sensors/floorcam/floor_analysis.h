@@ -28,6 +28,9 @@ struct FloorAnalysis {
   std::vector<cv::Point> polygon_px;
   FloorSample sample;
   double analyze_ms = 0.0;               // wall time of analyze(): moments, HSL, threshold, polygon
+  struct {
+    double moments = 0, hsl = 0, threshold = 0, filtering = 0, polygon = 0;
+  } stage_ms;                            // its parts
 };
 
 // Holds the moment kernel and the per-frame buffers: after the first frame of a size, analyzing a frame
@@ -50,6 +53,7 @@ class FloorAnalyzer {
   MomentKernel kernel_;
   MomentImage moments_;
   cv::Mat l_, s_, h_, fx_;  // CV_32F planes of the new image in HSL and the filter of eq. 10
+  cv::Mat labels_, region_, stats_, centroids_;  // the filtering's scratch, reused
 };
 
 // The floor sample square of a W x H image (CAMERA.md): columns W/2 - size/2 ... W/2 + size/2 - 1 and
