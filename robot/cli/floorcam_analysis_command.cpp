@@ -133,12 +133,18 @@ int runAnalyze(AnalyzeArgs& a) {
   const cv::Mat image = readFrameImage(a.image);
   checkFrameSize(image, calib, a.image);
   floorcam::FloorAnalyzer analyzer(a.options);
+  // The first analysis sizes the workspace and starts the kernel's threads; the second is the cost of
+  // analyzing a frame, which analyze_ms reports (first_analyze_ms: the cold first run).
+  const double first_ms = analyzer.analyze(image).analyze_ms;
   const floorcam::FloorAnalysis r = analyzer.analyze(image);
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Vec2> polygon = floorcam::polygonToFloor(r.polygon_px, calib, a.options.polygon_max_range_m);
   const double polygon_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   json j = analysisJson(r, polygon);
   j["analyze_ms"] = r.analyze_ms + polygon_ms;
+  j["first_analyze_ms"] = first_ms + polygon_ms;
+  j["stage_ms"] = {{"moments", r.stage_ms.moments}, {"hsl", r.stage_ms.hsl}, {"threshold", r.stage_ms.threshold},
+                   {"filtering", r.stage_ms.filtering}, {"polygon_px", r.stage_ms.polygon}, {"polygon_floor", polygon_ms}};
   j["image"] = a.image;
   j["calib"] = a.calib;
   j["moments"] = a.options.sparse_moments ? "sparse" : "dense";
@@ -351,9 +357,10 @@ void addFloorcamAnalysisCommands(CLI::App& group, FloorcamAction& action) {
       "sample square (64 x 64 px at the bottom centre) with the filter of eq. 10, filtering, the free\n"
       "region holding the sample and its outline mapped to the floor (eqs. 7-8). Outputs in DIR:\n"
       "  mask.png       8-bit, 255 = free floor, 0 = anything else, the image's size\n"
-      "  analysis.json  free_fraction, analyze_ms (moments, HSL, threshold, polygon; no file I/O),\n"
-      "                 free_floor_polygon (robot frame, metres; rays clipped to 10 m), polygon_px,\n"
-      "                 floor_sample (the dynamic threshold's statistics)\n"
+      "  analysis.json  free_fraction, analyze_ms (moments, HSL, threshold, polygon; no file I/O; the\n"
+      "                 image analyzed a second time with the workspace sized: first_analyze_ms is\n"
+      "                 the cold first run), stage_ms, free_floor_polygon (robot frame, metres; rays\n"
+      "                 clipped to 10 m), polygon_px, floor_sample (the threshold's statistics)\n"
       "  moments.png    the sum of the 4th moments, log scale\n"
       "  overlay.png    the image, free floor tinted green, the polygon red, the sample square blue\n"
       "Errors (nothing written): an unreadable, empty, truncated, grey or 16-bit image, an image of\n"
