@@ -107,10 +107,11 @@ inline __attribute__((always_inline)) void combineRunK(const std::int32_t* __res
   const std::int32_t centre_sum = kCentre * static_cast<std::int32_t>(n);
   const MomentScale scale = momentScale(n);
   const std::size_t count = i1 - i0;
-  c1 += i0 - h * C;
-  c2 += i0 - h * C;
-  c3 += i0 - h * C;
-  c4 += i0 - h * C;
+  const std::ptrdiff_t first = static_cast<std::ptrdiff_t>(i0) - h * C;  // >= -pad: inside the padded arrays
+  c1 += first;
+  c2 += first;
+  c3 += first;
+  c4 += first;
   for (std::size_t i = 0; i < count; ++i) {
     std::int32_t s1 = 0, s2 = 0, s3 = 0;
     std::uint64_t s4 = 0;
