@@ -20,7 +20,7 @@ add_library(selfloc_robot
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors PRIVATE ZLIB::ZLIB)
 # cli/omni_command: images, JSON, arguments.
-target_link_libraries(selfloc_robot PUBLIC opencv_imgcodecs CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(selfloc_robot PUBLIC opencv_imgcodecs CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)
