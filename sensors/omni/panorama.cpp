@@ -34,6 +34,8 @@ Panorama makePanorama(const OmniSensor& sensor, const PanoramaOptions& options) 
   const double outer = rimImageRadius(sensor) - options.rim_margin_px;
   p.radius_count = std::max(2, static_cast<int>(std::floor((outer - p.inner_radius_px) / p.radius_step_px)) + 1);
   cv::Mat mx(p.rows(), p.radius_count, CV_32F), my(p.rows(), p.radius_count, CV_32F);
+  p.last_column.assign(p.rows(), -1);
+  const double W = sensor.camera.image_width, H = sensor.camera.image_height;
   for (int j = 0; j < p.rows(); ++j) {
     const double phi = -std::numbers::pi + (j - p.pad_rows) * p.azimuth_step_rad;
     const double s = std::sin(phi), c = std::cos(phi);
@@ -43,6 +45,8 @@ Panorama makePanorama(const OmniSensor& sensor, const PanoramaOptions& options) 
       const double rho = p.radiusOfColumn(i);
       px[i] = static_cast<float>(sensor.camera.u0_px + rho * s);
       py[i] = static_cast<float>(sensor.camera.v0_px - rho * c);
+      if (px[i] >= 0.5f && py[i] >= 0.5f && px[i] <= W - 1.5 && py[i] <= H - 1.5 && p.last_column[j] == i - 1)
+        p.last_column[j] = i;
     }
   }
   cv::convertMaps(mx, my, p.map1, p.map2, CV_16SC2);

@@ -2,6 +2,8 @@
 // The unwrapped panorama of an omnidirectional image: rows are azimuths, columns image radii, so every
 // vertical edge of the scene (a radial line in the image, CAMERA.md step 2) becomes a straight run along
 // one row. The maps are built once per sensor; a frame then costs one cv::remap.
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 #include "sensors/omni/mirror_model.h"
@@ -24,6 +26,8 @@ struct Panorama {
   int radius_count = 0;
   double inner_radius_px = 0.0, radius_step_px = 0.0;
   cv::Mat map1, map2;           // cv::convertMaps' fixed-point form (CV_16SC2 + CV_16UC1)
+  std::vector<int> last_column; // per row: the outermost column whose sample lies inside the image (the
+                                // mirror's image may be cut by the frame); -1 when none
 
   int rows() const { return azimuth_count + 2 * pad_rows; }
   // The azimuth of a (fractional) row, wrapped to (-pi, pi], and the image radius of a column.

@@ -220,7 +220,8 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
     // Walls and pillars stand from the floor up past the mirror's view: their lines reach the rim. A
     // short line that stops inside is a piece of a curve (a nearby wall's base) unless it is long.
     const double outer = pano_.radiusOfColumn(run.end);
-    if (outer < pano_.radiusOfColumn(cols - 1) - options_.rim_reach_px && run.length() * pano_.radius_step_px < options_.long_run_px)
+    const int last = pano_.last_column[j] >= 0 ? pano_.last_column[j] : cols - 1;
+    if (outer < pano_.radiusOfColumn(last) - options_.rim_reach_px && run.length() * pano_.radius_step_px < options_.long_run_px)
       continue;
 
     // Fit the line: the sub-row peak of |G| at every radius of the run, averaged (robustly).

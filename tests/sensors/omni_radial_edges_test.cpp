@@ -61,6 +61,16 @@ TEST(OmniRadialEdges, AnotherCameraAndImageSizeNeedNoRetuning) {
   EXPECT_LE(score.medianAzimuthErrorDeg(), 0.5);
 }
 
+TEST(OmniRadialEdges, AMirrorCutByTheImageFrameStillYieldsItsEdges) {
+  OmniSensor s = exampleConeSensor();
+  s.camera.v0_px = 212.0;  // the rim's image (229 px) runs 17 px past the top of the frame
+  s.camera.u0_px = 300.0;
+  const EdgeScore score = scoreFrames(s, 2, 404);
+  EXPECT_GE(score.recall(), 0.80);
+  EXPECT_GE(score.precision(), 0.50);
+  EXPECT_LE(score.medianAzimuthErrorDeg(), 0.5);
+}
+
 TEST(OmniRadialEdges, AnEdgeInTheBlindRingHasNoDistance) {
   // A pillar whose near corner stands 2.1 m from the robot: the multipart mirror sees that corner only
   // on its cone part, which images the floor from 2.25 m, so the contact is not imaged.

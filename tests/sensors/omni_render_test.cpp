@@ -97,6 +97,31 @@ TEST(OmniRender, ARenderedWallBaseLiesWhereTheMirrorModelMapsTheFloor) {
   }
 }
 
+TEST(OmniRender, TheImageIsAMirrorViewWithForwardUp) {
+  // A dark wall on the robot's left only (+y): CAMERA.md step 1 puts the left to the right of (u0, v0).
+  const OmniPlan plan = parseOmniPlan("ceiling 2.5 200\nfloor 200\nwall -5 1.2 5 1.2 30\nwall -5 -9 5 -9 200\n");
+  OmniRenderOptions opt;
+  opt.noise_sigma = 0.0;
+  opt.texture_amplitude = 0.0;
+  const omni::OmniSensor sensor = omni::exampleConeSensor();
+  const OmniFrame f = renderOmniFrame(plan, sensor, Pose2(0, 0, 0), opt, 1);
+  const auto grey = [&](double du, double dv) {
+    const cv::Vec3b c = f.image.at<cv::Vec3b>(static_cast<int>(std::lround(sensor.camera.v0_px + dv)),
+                                             static_cast<int>(std::lround(sensor.camera.u0_px + du)));
+    return (c[0] + c[1] + c[2]) / 3.0;
+  };
+  EXPECT_LT(grey(150, 0), 80.0);   // right in the image: the left wall
+  EXPECT_GT(grey(-150, 0), 150.0); // left in the image: bright floor far to the right
+  // Facing -y, the wall at +y is behind the robot: below (u0, v0) in the image, and ahead is floor.
+  const OmniFrame g = renderOmniFrame(plan, sensor, Pose2(0, 0, -1.5707963267948966), opt, 1);
+  const cv::Vec3b up = g.image.at<cv::Vec3b>(static_cast<int>(std::lround(sensor.camera.v0_px - 150)),
+                                            static_cast<int>(std::lround(sensor.camera.u0_px)));
+  EXPECT_GT((up[0] + up[1] + up[2]) / 3.0, 150.0);
+  const cv::Vec3b down = g.image.at<cv::Vec3b>(static_cast<int>(std::lround(sensor.camera.v0_px + 150)),
+                                              static_cast<int>(std::lround(sensor.camera.u0_px)));
+  EXPECT_LT((down[0] + down[1] + down[2]) / 3.0, 80.0);
+}
+
 TEST(OmniDrive, OdometryComposesNoisyIncrementsFromTheOrigin) {
   const OmniPlan plan = twoRoomOmniPlan();
   OmniDriveOptions o;
