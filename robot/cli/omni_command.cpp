@@ -27,8 +27,9 @@ namespace selfloc::cli {
 
 // ---- ROOM FOR omniloc ---------------------------------------------------------------------------------
 // `omni tracks` and `omni localize` are registered by registerOmniLocalizeCommands, which
-// robot/cli/omni_localize_command.cpp defines (strongly). This weak default keeps the group complete
-// until that file is merged; delete it then if the linker setup prefers.
+// robot/cli/omni_localize_command.cpp defines. This weak default keeps the group complete until that
+// file is merged; DELETE IT in the same merge: from a static library the linker need not pull in the
+// strong definition when this weak one already satisfies the reference.
 __attribute__((weak)) std::vector<OmniSubcommand> registerOmniLocalizeCommands(CLI::App&) { return {}; }
 // --------------------------------------------------------------------------------------------------------
 

@@ -22,7 +22,7 @@ struct OmniSubcommand {
   OmniSubcommandAction run;
 };
 // Defined in robot/cli/omni_localize_command.cpp by the tracking/localization work (issue 13's other
-// half); until then a weak default adds nothing.
+// half); until then a weak default in omni_command.cpp adds nothing (remove it when that file lands).
 std::vector<OmniSubcommand> registerOmniLocalizeCommands(CLI::App& omni);
 
 }  // namespace selfloc::cli
