@@ -45,8 +45,6 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 target_include_directories(selfloc_robot PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(selfloc_robot PUBLIC CycloneDDS::ddsc PRIVATE selfloc_coop_idl)
 
-# cli/omni_command: images, JSON, arguments.
-target_link_libraries(selfloc_robot PUBLIC opencv_imgcodecs CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
 if(TARGET selfloc_pcl_icp)
   target_link_libraries(selfloc_robot PUBLIC selfloc::pcl_icp)
   target_compile_definitions(selfloc_robot PUBLIC SELFLOC_HAVE_PCL_ICP=1)

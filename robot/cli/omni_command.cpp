@@ -28,13 +28,6 @@ namespace selfloc::cli {
 // `omni tracks` and `omni localize` are registered by registerOmniLocalizeCommands, defined in
 // robot/cli/omni_localize_command.cpp. (A weak default here was dropped: in a static library it satisfied
 // the reference, so the linker never pulled the real definition in.)
-// ---- ROOM FOR omniloc ---------------------------------------------------------------------------------
-// `omni tracks` and `omni localize` are registered by registerOmniLocalizeCommands, which
-// robot/cli/omni_localize_command.cpp defines. This weak default keeps the group complete until that
-// file is merged; DELETE IT in the same merge: from a static library the linker need not pull in the
-// strong definition when this weak one already satisfies the reference.
-__attribute__((weak)) std::vector<OmniSubcommand> registerOmniLocalizeCommands(CLI::App&) { return {}; }
-// --------------------------------------------------------------------------------------------------------
 
 namespace {
 
