@@ -31,9 +31,21 @@ void checkEndpointCells(const PlanningMap& map, const Vec2& p, const std::string
     throw InvalidArgument(what + " " + formatPoint(p) + " is off the map: it covers x " + std::to_string(g.origin.x()) +
                           " .. " + std::to_string(hi.x()) + ", y " + std::to_string(g.origin.y()) + " .. " +
                           std::to_string(hi.y()) + " m");
-  const long cx = static_cast<long>(std::floor((p.x() - map.mask.origin.x()) / map.mask.resolution));
-  const long cy = static_cast<long>(std::floor((p.y() - map.mask.origin.y()) / map.mask.resolution));
-  if (map.mask.at(cx, cy)) {
+  // Every cell whose closed square holds p: a point on the face of an obstacle cell is in it.
+  const double e = 1e-9;
+  const double fx = (p.x() - map.mask.origin.x()) / map.mask.resolution, fy = (p.y() - map.mask.origin.y()) / map.mask.resolution;
+  long cx = static_cast<long>(std::floor(fx)), cy = static_cast<long>(std::floor(fy));
+  bool hit = map.mask.at(cx, cy);
+  for (const double dx : {-e, e})
+    for (const double dy : {-e, e}) {
+      const long qx = static_cast<long>(std::floor(fx + dx)), qy = static_cast<long>(std::floor(fy + dy));
+      if (!hit && map.mask.at(qx, qy)) {
+        hit = true;
+        cx = qx;
+        cy = qy;
+      }
+    }
+  if (hit) {
     const long gx = cx - map.mask.pad, gy = cy - map.mask.pad;
     const CellState s = g.at(gx, gy);
     throw InvalidArgument(what + " " + formatPoint(p) + " is inside an obstacle (cell " + std::to_string(gx) + ", " +

@@ -17,6 +17,10 @@ namespace selfloc::exploration {
 struct AppearingBox {
   sim::Box box;
   double after_m = 0.0;
+  // > 0: the box steps in front of the robot when it appears, while the robot drives: its centre
+  // in_front_m + box.half_w ahead of the robot on its heading (its near face in_front_m away), turned
+  // with it. 0: it appears where box says.
+  double in_front_m = 0.0;
 };
 
 struct ExplorationOptions {
@@ -53,12 +57,18 @@ struct ExplorationOptions {
   // Frontiers: free cells next to unknown ones, in 8-connected groups of at least min_frontier_cells;
   // the robot drives to the nearest free place within robot_width_m / 2 + frontier_reach_m of one.
   std::size_t min_frontier_cells = 3;
-  double frontier_reach_m = 0.15;
+  double frontier_reach_m = 0.4;
   // Budgets: the run stops after this much driving or this many scans.
   double max_distance_m = 1000.0;
   std::size_t max_scans = 20000;
   std::uint32_t seed = 1;
-  planning::ObstacleOptions obstacles;
+  // Obstacles for planning: as for a map, but unknown patches up to 0.05 m^2 in known free space (the
+  // spaces between far rays) are specks, not walls, so they do not cut the robot off.
+  planning::ObstacleOptions obstacles = [] {
+    planning::ObstacleOptions o;
+    o.min_obstacle_area_m2 = 0.05;
+    return o;
+  }();
   VoteGridOptions vote_grid;  // its resolution is replaced by resolution_m
   std::vector<AppearingBox> appearing;
   void validate() const;  // throws InvalidArgument

@@ -6,6 +6,7 @@
 #include <deque>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <random>
 
 #include "engine/error.h"
@@ -145,9 +146,15 @@ class Run {
 
   std::vector<Segment> world() const {
     std::vector<Segment> w = plan_.obstacles({});
-    for (const AppearingBox& a : o_.appearing)
-      if (result_.distance_m >= a.after_m)
+    for (std::size_t k = 0; k < o_.appearing.size(); ++k) {
+      const AppearingBox& a = o_.appearing[k];
+      if (a.in_front_m > 0) {
+        if (placed_[k])
+          for (const Segment& s : sim::boxSides(*placed_[k])) w.push_back(s);
+      } else if (result_.distance_m >= a.after_m) {
         for (const Segment& s : sim::boxSides(a.box)) w.push_back(s);
+      }
+    }
     return w;
   }
 
@@ -237,6 +244,14 @@ class Run {
       est_ = est_ * Pose2(read, 0, o_.odom_heading_drift * drive);
       result_.seconds += drive / o_.speed_mps;
       result_.distance_m += drive;
+      for (std::size_t k = 0; k < o_.appearing.size(); ++k) {
+        const AppearingBox& a = o_.appearing[k];
+        if (a.in_front_m <= 0 || placed_[k] || result_.distance_m < a.after_m) continue;
+        sim::Box b = a.box;
+        b.center = truth_.apply(Vec2(a.in_front_m + b.half_w, 0));
+        b.yaw = truth_.theta;
+        placed_[k] = b;
+      }
     }
     scan();
   }
@@ -332,6 +347,7 @@ class Run {
   std::mt19937 rng_;
   ReachableArea area_;
   ExplorationResult result_;
+  std::vector<std::optional<sim::Box>> placed_ = std::vector<std::optional<sim::Box>>(o_.appearing.size());
   VoteGrid seen_;  // the same scans voted at the true poses: what the robot has seen, in the world's frame
   laser::LaserScan last_scan_;
   std::deque<ScanPoints> keyframes_;

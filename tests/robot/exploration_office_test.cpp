@@ -37,7 +37,7 @@ TEST(ExplorationOffice, ReachesFullCoverageOfTheReachableArea) {
               r.coverage, r.ended.c_str(), r.scans, r.distance_m, r.seconds, r.plans, r.stops, r.min_clearance_m,
               r.max_pose_error_m, r.plan_ms_median);
   EXPECT_EQ(r.ended, "explored");
-  EXPECT_GE(r.coverage, 0.98);
+  EXPECT_GE(r.coverage, 0.99);
   // The robot never touched a wall (its centre stays half its width away, less localization error).
   EXPECT_GT(r.min_clearance_m, o.robot_width_m / 2 - 0.1);
   ASSERT_GE(r.coverage_over_time.size(), 2u);
@@ -47,17 +47,18 @@ TEST(ExplorationOffice, ReachesFullCoverageOfTheReachableArea) {
 
 TEST(ExplorationOffice, AnObstacleAppearingAheadStopsTheRobotAndItGoesAround) {
   ExplorationOptions o = coarse();
-  // A box in the corridor, right in front of the robot once it has started to drive east.
+  // A box (a person) steps in front of the robot, 0.3 m ahead, once it has driven 3 m.
   sim::Box box;
-  box.center = Vec2(4.0, 6.0);
-  box.half_w = 0.3;
-  box.half_h = 0.3;
-  o.appearing.push_back({box, 0.5});
-  o.max_distance_m = 150;
+  box.half_w = 0.2;
+  box.half_h = 0.2;
+  o.appearing.push_back({box, 3.0, 0.3});
   const ExplorationResult r = explore(office(), Pose2(1.5, 6, 0), o);
+  std::printf("stops %zu coverage %.4f clearance %.3f incremental re-plan %.2f ms\n", r.stops, r.coverage,
+              r.min_clearance_m, r.incremental_ms_median);
   EXPECT_GE(r.stops, 1u);
-  EXPECT_GT(r.min_clearance_m, o.robot_width_m / 2 - 0.1);
-  EXPECT_GE(r.coverage, 0.5);
+  EXPECT_GT(r.min_clearance_m, 0.05);  // it stopped short of the box (0.3 m ahead, stop distance 0.5 m)
+  EXPECT_EQ(r.ended, "explored");
+  EXPECT_GE(r.coverage, 0.95);
 }
 
 TEST(ExplorationOffice, BadInputIsAClearError) {
