@@ -345,7 +345,7 @@ json benchMap(const std::string& name, const OccupancyGrid& grid, const GrowOpti
     }
     throw InvalidArgument(name + ": no free place found to plan from");
   };
-  std::vector<double> vis_ms, grid_ms, ratio, time_ratio;
+  std::vector<double> vis_ms, grid_ms, ratio, time_ratio, bent_vis_ms, bent_ratio;
   int unreachable = 0, grid_failed = 0, vis_longer = 0, vis_failed = 0;
   for (int k = 0; k < pairs; ++k) {
     const Vec2 s = sample(), t = sample();
@@ -373,6 +373,10 @@ json benchMap(const std::string& name, const OccupancyGrid& grid, const GrowOpti
     ratio.push_back(rv.length_m / rg.length_m);
     time_ratio.push_back(gb / va);
     if (rv.length_m > rg.length_m + 1e-9) ++vis_longer;
+    if (rv.path.size() > 2) {  // the straight line is blocked: the graph is searched
+      bent_vis_ms.push_back(va);
+      bent_ratio.push_back(rv.length_m / rg.length_m);
+    }
   }
   std::fprintf(stderr, "\n");
   const Quantiles qv = quantiles(vis_ms), qg = quantiles(grid_ms), qr = quantiles(ratio), qt = quantiles(time_ratio);
@@ -401,7 +405,10 @@ json benchMap(const std::string& name, const OccupancyGrid& grid, const GrowOpti
             {"length_ratio_visibility_over_grid",
              {{"median", qr.median}, {"min", ratio.empty() ? 0.0 : *std::min_element(ratio.begin(), ratio.end())},
               {"max", ratio.empty() ? 0.0 : *std::max_element(ratio.begin(), ratio.end())}}},
-            {"time_ratio_grid_over_visibility", {{"median", qt.median}}}};
+            {"time_ratio_grid_over_visibility", {{"median", qt.median}}},
+            {"bent_pairs", bent_vis_ms.size()},
+            {"bent_visibility_plan_ms", {{"median", quantiles(bent_vis_ms).median}, {"p99", quantiles(bent_vis_ms).p99}}},
+            {"bent_length_ratio_median", quantiles(bent_ratio).median}};
   std::printf("%s: %ld x %ld cells, %zu graph vertices, %zu edges (obstacles %.0f ms, graph %.0f ms, grid %.0f ms)\n",
               name.c_str(), grid.width, grid.height, vis.vertexCount(), vis.edgeCount(), obstacles_ms, graph_ms,
               grid_build_ms);
@@ -413,6 +420,9 @@ json benchMap(const std::string& name, const OccupancyGrid& grid, const GrowOpti
               qr.median, 100 * (1 - qr.median), ratio.empty() ? 0.0 : *std::min_element(ratio.begin(), ratio.end()),
               ratio.empty() ? 0.0 : *std::max_element(ratio.begin(), ratio.end()), vis_longer == 0 ? "yes" : "NO",
               qt.median);
+  std::printf("  %zu pairs whose straight line is blocked: visibility %.3f / %.3f ms (median / p99), length ratio median "
+              "%.4f\n",
+              bent_vis_ms.size(), quantiles(bent_vis_ms).median, quantiles(bent_vis_ms).p99, quantiles(bent_ratio).median);
   if (incremental) {
     // One new obstacle on the path: a box across its longest segment, added to a planner built
     // without it, then the path re-planned; against a planner built from scratch with it.
