@@ -28,8 +28,8 @@ Mat3 pad(const MeasJac& h) {
 // S^-1 padded with zeros.
 Mat3 paddedInverse(const MeasMat& S) {
   Mat3 p = Mat3::Zero();
-  const Eigen::LLT<Eigen::MatrixXd> llt(S);
-  p.topLeftCorner(S.rows(), S.cols()) = llt.solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
+  const Eigen::LLT<MeasMat> llt(S);
+  p.topLeftCorner(S.rows(), S.cols()) = llt.solve(MeasMat::Identity(S.rows(), S.cols()));
   return p;
 }
 
@@ -48,26 +48,31 @@ void checkRobot(int k, int robots, const std::string& what) {
 }  // namespace
 
 void BroadcastTerms::validate(int robots) const {
-  const std::string what = "broadcast terms of robot " + std::to_string(robot_i);
-  checkRobot(robot_i, robots, what);
+  // The cheap checks first; messages are only built for a failure (this runs on every robot for every
+  // measurement).
+  auto fail = [&](const std::string& why) {
+    throw InvalidArgument("broadcast terms of robot " + std::to_string(robot_i) + ": " + why);
+  };
+  if (robot_i < 0 || robot_i >= robots)
+    fail("unknown robot " + std::to_string(robot_i) + " (robots are 0.." + std::to_string(robots - 1) + ")");
   if (robot_j != kNoRobot) {
-    checkRobot(robot_j, robots, what);
-    if (robot_j == robot_i) throw InvalidArgument(what + ": a robot cannot observe itself");
+    if (robot_j < 0 || robot_j >= robots)
+      fail("unknown robot " + std::to_string(robot_j) + " (robots are 0.." + std::to_string(robots - 1) + ")");
+    if (robot_j == robot_i) fail("a robot cannot observe itself");
   }
-  if (rows < 1 || rows > kMaxRows) throw InvalidArgument(what + ": a reading of " + std::to_string(rows) + " values");
+  if (rows < 1 || rows > kMaxRows) fail("a reading of " + std::to_string(rows) + " values");
   if (h_i.rows() != rows || h_j.rows() != rows || innovation.size() != rows || innovation_cov.rows() != rows ||
       innovation_cov.cols() != rows)
-    throw InvalidArgument(what + ": term sizes do not match the reading's " + std::to_string(rows) + " values");
-  requireFinite(h_i, what + ": h_i");
-  requireFinite(h_j, what + ": h_j");
-  requireFinite(x_i, what + ": x_i");
-  requireFinite(x_j, what + ": x_j");
-  requireFinite(innovation, what + ": the innovation");
-  requireFinite(phi_i, what + ": Phi_i");
-  requireFinite(phi_j, what + ": Phi_j");
-  requireCovariance(innovation_cov, true, what + ": the innovation covariance");
-  if (!(std::abs(phi_i.determinant()) > 1e-12) || !(std::abs(phi_j.determinant()) > 1e-12))
-    throw InvalidArgument(what + ": a singular factor Phi");
+    fail("term sizes do not match the reading's " + std::to_string(rows) + " values");
+  if (!h_i.allFinite() || !h_j.allFinite() || !x_i.allFinite() || !x_j.allFinite() || !innovation.allFinite() ||
+      !phi_i.allFinite() || !phi_j.allFinite() || !innovation_cov.allFinite())
+    fail("a non-finite value (NaN or infinity)");
+  const double scale = std::max(1.0, innovation_cov.cwiseAbs().maxCoeff());
+  if ((innovation_cov - innovation_cov.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+    fail("the innovation covariance is not symmetric");
+  if (Eigen::LLT<MeasMat>(innovation_cov).info() != Eigen::Success)
+    fail("the innovation covariance is not positive definite");
+  if (!(std::abs(phi_i.determinant()) > 1e-12) || !(std::abs(phi_j.determinant()) > 1e-12)) fail("a singular factor Phi");
 }
 
 RobotState updatedState(const RobotState& s, const BroadcastTerms& b, const ColumnTerm& c) {
@@ -181,16 +186,14 @@ ColumnTerm DistributedRobot::column(const BroadcastTerms& b) const {
 
 void DistributedRobot::checkUpdate(const BroadcastTerms& b, std::span<const ColumnTerm> columns) const {
   b.validate(robots());
+  const std::string what = "update of robot " + std::to_string(id_);
   if (columns.size() != sigma_.size())
-    throw InvalidArgument("update of robot " + std::to_string(id_) + ": " + std::to_string(columns.size()) +
-                          " columns for " + std::to_string(sigma_.size()) + " robots");
+    throw InvalidArgument(what + ": " + std::to_string(columns.size()) + " columns for " + std::to_string(sigma_.size()) + " robots");
   for (std::size_t l = 0; l < columns.size(); ++l) {
     if (columns[l].robot != static_cast<int>(l))
-      throw InvalidArgument("update of robot " + std::to_string(id_) + ": column " + std::to_string(l) +
-                            " is robot " + std::to_string(columns[l].robot) + "'s");
+      throw InvalidArgument(what + ": column " + std::to_string(l) + " is robot " + std::to_string(columns[l].robot) + "'s");
     if (!columns[l].v.allFinite())
-      throw InvalidArgument("update of robot " + std::to_string(id_) + ": robot " + std::to_string(l) +
-                            "'s column has a non-finite value");
+      throw InvalidArgument(what + ": robot " + std::to_string(l) + "'s column has a non-finite value");
   }
 }
 

@@ -73,8 +73,8 @@ double positionRmse(const std::vector<PoseVec>& est, const std::vector<PoseVec>&
   return std::sqrt(s / static_cast<double>(est.size()));
 }
 
-void addHallOptions(CLI::App* c, HallOptions& h, bool robots_required) {
-  auto* r = c->add_option("--robots", h.robots, "number of robots n")->check(CLI::Range(1, 100000));
+void addHallOptions(CLI::App* c, HallOptions& h, bool robots_required, int max_robots) {
+  auto* r = c->add_option("--robots", h.robots, "number of robots n")->check(CLI::Range(1, max_robots));
   if (robots_required) r->required();
   c->add_option("--steps", h.steps, "steps of the simulation (each: every robot moves, some measure)")->check(CLI::Range(1, 10000000))->capture_default_str();
   c->add_option("--seed", h.seed, "seed of the simulated world (the same in every robot process)")->capture_default_str();
@@ -124,6 +124,7 @@ int runRobot(const CoopRobotOptions& o, const std::string& out, const std::strin
 // ---- coop simulate ----
 int runSimulate(const HallOptions& h, const DistributedFilterOptions& fo, const std::string& json_path,
                 const std::string& png_path) {
+  fo.validate();
   const HallScenario s = makeHallScenario(h);
   std::fprintf(stderr, "coop simulate: %d robots, %d steps: centralized filter...\n", h.robots, h.steps);
   CentralizedFilter central(s.initial_estimate, s.initial_covariance);
@@ -302,6 +303,7 @@ ScalingPoint measureScaling(int n, std::uint32_t seed, const DistributedFilterOp
 
 int runScaling(const std::vector<int>& ns, std::uint32_t seed, const DistributedFilterOptions& fo, const std::string& json_path,
                const std::string& png_path) {
+  fo.validate();
   if (ns.size() < 2) throw InvalidArgument("--robots-list needs at least two values of n to fit an exponent");
   std::vector<ScalingPoint> pts;
   std::printf("%6s %12s %12s %12s %12s %14s %9s\n", "n", "dist us", "dist warm us", "central us", "dist bytes",
@@ -552,7 +554,7 @@ int runCoopCommand(int argc, char** argv) {
       "final estimate. A lost message (a gap in a robot's sequence numbers) or a wait longer than\n"
       "--timeout ends the run with an error.");
   robot->add_option("--id", ro.id, "this robot's index, 0..N-1")->required();
-  addHallOptions(robot, ro.hall, true);
+  addHallOptions(robot, ro.hall, true, 100000);
   robot->add_option("--domain", ro.domain, "DDS domain id (0..200); give each run its own")->capture_default_str();
   robot->add_option("--dds-config", dds_file, "Cyclone DDS XML configuration (default: robot/coop/cyclonedds.xml, built in: loopback, no multicast)");
   robot->add_option("--timeout", ro.timeout_s, "seconds to wait for any message, and for the others to appear")->capture_default_str();
@@ -570,7 +572,7 @@ int runCoopCommand(int argc, char** argv) {
       "centralized one in one process: prints their largest difference over every element of the joint\n"
       "state and covariance (relative to its scale), the time per measurement of each, memory, and the\n"
       "position error against the truth and against dead reckoning.");
-  addHallOptions(simulate, sh, true);
+  addHallOptions(simulate, sh, true, 2000);  // the centralized reference holds (3n)^2 doubles
   simulate->add_option("--threads", sfo.threads, "threads of each robot's cross-correlation update (0: all cores)")->capture_default_str();
   simulate->add_option("--json", sim_json, "write robots, steps, max_rel_diff_vs_centralized, distributed_us_per_update, centralized_us_per_update, ... as JSON");
   simulate->add_option("--png", sim_png, "draw the hall, the true tracks, the estimates and their 2-sigma ellipses (PNG)");

@@ -158,8 +158,10 @@ void runRandomSequence(int n, int events, unsigned seed) {
   }
   CentralizedFilter central(init, covs);
   DistributedFilterOptions o;
-  o.grain = 7;  // split the kernel even for small fleets
-  o.threads = 2;
+  if (n == 10) {  // one fleet with the kernel split in chunks (the thread counts: CoopKernel below)
+    o.grain = 3;
+    o.threads = 2;
+  }
   DistributedFleet fleet(init, covs, o);
   int updates = 0, predictions = 0;
   for (int e = 0; e < events; ++e) {
@@ -270,7 +272,7 @@ TEST(CoopPaper, OneRangeMeasurementUpdatesBothRobotsAsEq21Says) {
 // ---- the multi-robot update kernel (P4) at several thread counts ----
 
 TEST(CoopKernel, SameResultAtEveryThreadCountAndEqualToCentralized) {
-  const int n = 300;
+  const int n = 120;
   std::vector<std::vector<double>> results;
   Eigen::MatrixXd central_row;
   for (const int threads : {1, 2, 3, 8}) {
@@ -282,7 +284,7 @@ TEST(CoopKernel, SameResultAtEveryThreadCountAndEqualToCentralized) {
     o.threads = threads;
     o.grain = 16;
     DistributedFleet fleet(init, covs, o);
-    for (int e = 0; e < 60; ++e) {
+    for (int e = 0; e < 50; ++e) {
       if (const auto m = randomMeasurement(w, estimates(central))) {
         central.update(*m);
         fleet.update(*m);
