@@ -47,6 +47,10 @@ int runServeCommand(int argc, char** argv) {
   app.add_option("--track-min-inliers", o.tracker.min_inliers,
                  "fraction of a frame's returns on the map's walls for it to count as tracked")
       ->capture_default_str();
+  bool sync = false;
+  app.add_flag("--sync-relocalize", sync,
+               "a frame that needs relocalizing waits for it (default: answered LOST at once, the\n"
+               "relocalization runs in the background and the first frame tracked from it says RELOCALIZED)");
   app.add_option("--name", name, "the map's name frames may give (Frame.map); default: the file's stem");
   app.add_option("--max-frame-bytes", o.max_frame_bytes, "larger frames are answered INVALID_ARGUMENT")
       ->capture_default_str();
@@ -58,6 +62,7 @@ int runServeCommand(int argc, char** argv) {
     return app.exit(e);
   }
   o.map.localizer.threads = o.threads;
+  o.relocalize_async = !sync;
   if (name.empty()) name = std::filesystem::path(map_path).stem().string();
 
   // The signals are taken by sigwait below, not by a handler: gRPC's threads inherit the mask.

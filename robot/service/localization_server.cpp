@@ -99,6 +99,14 @@ void errorAnswer(v1::Estimate* e, int code, const std::string& message) {
 
 class StreamReactor;
 
+// A stream's background relocalization and its result, shared with the task that computes it.
+struct Background {
+  std::mutex mu;
+  bool running = false, ready = false;
+  std::optional<SessionEstimate> result;
+  RelocalizationJob job;
+};
+
 struct LocalizationServer::Impl {
   using ServiceBase = v1::Localization::WithRawCallbackMethod_Localize<
       v1::Localization::WithCallbackMethod_Relocalize<v1::Localization::WithCallbackMethod_GetMetrics<v1::Localization::Service>>>;
@@ -130,7 +138,8 @@ struct LocalizationServer::Impl {
   // parsed frame goes to *relocalize_later and the caller calls finishRelocalization() on the
   // relocalization pool.
   void answer(const std::string* bytes, const v1::Frame* parsed, LocalizationSession* session, v1::Estimate* out,
-              Clock::time_point received, std::optional<SessionFrame>* relocalize_later = nullptr) {
+              Clock::time_point received, std::optional<SessionFrame>* relocalize_later = nullptr,
+              const std::shared_ptr<Background>& background = nullptr) {
     v1::Frame frame;
     const v1::Frame* f = parsed;
     if (!f) {
@@ -149,7 +158,9 @@ struct LocalizationServer::Impl {
       out->set_sequence(f->sequence());
       try {
         SessionFrame sf = fromProto(*f, name, options.max_rays);
-        if (session && relocalize_later) {
+        if (session && relocalize_later && options.relocalize_async) {
+          answerAsync(*session, sf, background, out);
+        } else if (session && relocalize_later) {
           if (auto e = session->track(sf)) {
             toProto(*e, out);
           } else {
@@ -170,6 +181,46 @@ struct LocalizationServer::Impl {
       }
     }
     record(out, received);
+  }
+
+  // Tracks the frame, or answers it LOST and starts its relocalization in the background (unless one
+  // runs already); a finished one is adopted first.
+  void answerAsync(LocalizationSession& session, const SessionFrame& sf, const std::shared_ptr<Background>& bg,
+                   v1::Estimate* out) {
+    {
+      std::lock_guard lock(bg->mu);
+      if (bg->ready) {
+        session.adopt(bg->result, bg->job);
+        bg->ready = false;
+      }
+    }
+    if (auto e = session.track(sf)) {
+      toProto(*e, out);
+      return;
+    }
+    bool start = false;
+    {
+      std::lock_guard lock(bg->mu);
+      if (!bg->running) bg->running = start = true;
+    }
+    RelocalizationJob job = session.relocalizationJob(sf);
+    SessionEstimate lost;
+    lost.pose = job.predicted;
+    toProto(lost, out);
+    if (!start) return;
+    // The job holds copies only: it may outlive the stream (a client that goes away).
+    relocalize_pool.submit([bg, job = std::move(job), map = map, options = options.tracker] {
+      std::optional<SessionEstimate> r;
+      try {
+        r = runRelocalization(*map, job, options);
+      } catch (const std::exception&) {
+      }
+      std::lock_guard lock(bg->mu);
+      bg->result = std::move(r);
+      bg->job = job;
+      bg->ready = true;
+      bg->running = false;
+    });
   }
 
   void finishRelocalization(LocalizationSession* session, const SessionFrame& frame, v1::Estimate* out,
@@ -298,7 +349,7 @@ class StreamReactor final : public grpc::ServerBidiReactor<ByteBuffer, ByteBuffe
       for (const auto& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
     answer_.Clear();
     std::optional<SessionFrame> later;
-    impl_.answer(&bytes, nullptr, &session_, &answer_, received, &later);
+    impl_.answer(&bytes, nullptr, &session_, &answer_, received, &later, background_);
     if (later) {
       impl_.relocalize_pool.submit([this, frame = std::move(*later), received] {
         impl_.finishRelocalization(&session_, frame, &answer_, received);
@@ -320,6 +371,7 @@ class StreamReactor final : public grpc::ServerBidiReactor<ByteBuffer, ByteBuffe
   LocalizationSession session_;
   ByteBuffer in_, out_;
   v1::Estimate answer_;
+  std::shared_ptr<Background> background_ = std::make_shared<Background>();
   std::mutex mu_;
   bool busy_ = false, finished_ = false;
 };

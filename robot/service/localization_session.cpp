@@ -159,7 +159,8 @@ std::optional<SessionEstimate> LocalizationSession::track(const SessionFrame& fr
     const PointMatchResult pm = matchScanToMap(*map_->points, p.points, *predicted, options_.match, prior);
     if (pm.ok && pm.inlier_fraction >= options_.min_inliers &&
         !far(pm.T_map_scan, *predicted, options_.max_correction_m, options_.max_correction_rad)) {
-      out.kind = EstimateKind::Tracked;
+      out.kind = fresh_fix_ ? EstimateKind::Relocalized : EstimateKind::Tracked;
+      fresh_fix_ = false;
       out.pose = pm.T_map_scan;
       out.covariance = covarianceOf(pm);
       out.inlier_fraction = out.confidence = pm.inlier_fraction;
@@ -184,41 +185,64 @@ std::optional<SessionEstimate> LocalizationSession::track(const SessionFrame& fr
   return std::nullopt;
 }
 
-SessionEstimate LocalizationSession::relocalize(const SessionFrame& frame) {
+RelocalizationJob LocalizationSession::relocalizationJob(const SessionFrame& frame) {
   if (!pending_) {  // called without track(): take the frame as it is
-    if (auto e = track(SessionFrame{frame.scan, frame.odometry, true})) return *e;
+    if (track(SessionFrame{frame.scan, frame.odometry, true})) throw InvalidArgument("relocalizationJob: frame tracked");
   }
   Pending p = std::move(*pending_);
   pending_.reset();
+  RelocalizationJob job;
+  job.predicted = p.predicted;
+  job.odometry = frame.odometry;
+  job.scans = history_.size();
   // The frames seen since the track was lost, placed around this one by their odometry.
-  PartialMap partial = p.partial;
-  ScanPoints points = p.points;
+  job.partial = std::move(p.partial);
+  job.points = std::move(p.points);
   for (std::size_t k = 0; k + 1 < history_.size(); ++k) {
     const Seen& h = history_[k];
     if (!h.odometry || !frame.odometry) continue;
     const Pose2 T = relativePose(*frame.odometry, *h.odometry);
-    for (const Segment& s : h.partial.segments) partial.segments.push_back(s.transformed(T));
+    for (const Segment& s : h.partial.segments) job.partial.segments.push_back(s.transformed(T));
     const ScanPoints moved = h.points.transformed(T);
-    points.points.insert(points.points.end(), moved.points.begin(), moved.points.end());
-    points.view.insert(points.view.end(), moved.view.begin(), moved.view.end());
+    job.points.points.insert(job.points.points.end(), moved.points.begin(), moved.points.end());
+    job.points.view.insert(job.points.view.end(), moved.view.begin(), moved.view.end());
   }
-  std::optional<SessionEstimate> r;
-  if (!frame.odometry || history_.size() >= options_.relocalize_min_scans)
-    r = relocalizePoints(*map_, partial, points, options_);
-  if (r && r->confidence < options_.relocalize_min_confidence && history_.size() < options_.relocalize_scans)
+  return job;
+}
+
+std::optional<SessionEstimate> runRelocalization(const ServiceMap& map, const RelocalizationJob& job,
+                                                 const TrackerOptions& options) {
+  if (job.odometry && job.scans < options.relocalize_min_scans) return std::nullopt;
+  auto r = relocalizePoints(map, job.partial, job.points, options);
+  if (r && r->confidence < options.relocalize_min_confidence && job.scans < options.relocalize_scans)
     r.reset();  // ambiguous: wait for the next frame to tell the places apart
-  if (r) {
-    history_.clear();
-    tracking_ = true;
-    failures_ = 0;
-    last_motion_ = Pose2();
-    pose_ = r->pose;
+  return r;
+}
+
+bool LocalizationSession::adopt(const std::optional<SessionEstimate>& result, const RelocalizationJob& job) {
+  if (!result || !result->pose) return false;
+  history_.clear();
+  tracking_ = true;
+  failures_ = 0;
+  last_motion_ = Pose2();
+  // The fix is for the job's frame: carried to the last frame seen by the odometry since.
+  pose_ = result->pose;
+  if (job.odometry && last_odom_) pose_ = *result->pose * relativePose(*job.odometry, *last_odom_);
+  fresh_fix_ = true;
+  return true;
+}
+
+SessionEstimate LocalizationSession::relocalize(const SessionFrame& frame) {
+  const RelocalizationJob job = relocalizationJob(frame);
+  const auto r = runRelocalization(*map_, job, options_);
+  if (adopt(r, job)) {
+    fresh_fix_ = false;
     return *r;
   }
   tracking_ = false;
   SessionEstimate out;
   out.kind = EstimateKind::Lost;
-  out.pose = pose_ = p.predicted;
+  out.pose = pose_ = job.predicted;
   return out;
 }
 

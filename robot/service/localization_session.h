@@ -50,6 +50,20 @@ void checkScan(const laser::LaserScan& scan, std::size_t max_rays);
 std::optional<SessionEstimate> relocalizeScan(const ServiceMap& map, const laser::LaserScan& scan,
                                               const TrackerOptions& options);
 
+// A relocalization taken out of a session, to run on another thread (runRelocalization, which only
+// reads the map) while the session answers the next frames LOST; adopt() then gives the session its
+// result. The frame it was made for, and those before it since the track was lost, as one partial map.
+struct RelocalizationJob {
+  PartialMap partial;   // the frame's frame
+  ScanPoints points;
+  std::optional<Pose2> odometry;   // the frame's
+  std::optional<Pose2> predicted;  // the frame's odometry prediction (absent before the first fix)
+  std::size_t scans = 0;           // frames in it
+};
+
+std::optional<SessionEstimate> runRelocalization(const ServiceMap& map, const RelocalizationJob& job,
+                                                 const TrackerOptions& options);
+
 class LocalizationSession {
  public:
   LocalizationSession(std::shared_ptr<const ServiceMap> map, TrackerOptions options);
@@ -61,12 +75,17 @@ class LocalizationSession {
   // before the next one.
   std::optional<SessionEstimate> track(const SessionFrame& frame);
   SessionEstimate relocalize(const SessionFrame& frame);
+  // relocalize() in two halves: the job for the frame track() declined, and its result (true when
+  // it gave a pose: the session tracks again, and its next tracked answer says Relocalized).
+  RelocalizationJob relocalizationJob(const SessionFrame& frame);
+  bool adopt(const std::optional<SessionEstimate>& result, const RelocalizationJob& job);
   bool tracking() const { return tracking_; }
 
  private:
   std::shared_ptr<const ServiceMap> map_;
   TrackerOptions options_;
   bool tracking_ = false;
+  bool fresh_fix_ = false;  // adopted a relocalization that no answer has reported yet
   std::size_t failures_ = 0;
   std::optional<Pose2> pose_;        // last estimate (the prediction while lost)
   std::optional<Pose2> last_odom_;

@@ -67,6 +67,12 @@ struct ServerOptions {
   // Relocalizations (tens of milliseconds each) run on their own threads at a lower OS priority, so
   // that a robot being relocalized never holds up the tracking of the others (a millisecond a frame).
   int relocalize_threads = 1;
+  // true: a stream's relocalization runs in the background; the frame that needs it and those that
+  // come meanwhile are answered LOST at once, and the first frame tracked from its result says
+  // RELOCALIZED. No robot's frames wait behind a relocalization (tens of milliseconds), which with
+  // many robots starting at once is what sets the latency percentiles. false: the frame waits for
+  // its relocalization (every frame's answer is as good as it can be; replays as fast as possible).
+  bool relocalize_async = true;
   // A frame larger than this (bytes on the wire) or with more rays is answered INVALID_ARGUMENT and
   // the stream stays up. gRPC itself refuses messages above max_receive_bytes (the stream ends with
   // RESOURCE_EXHAUSTED; other streams and the server are not affected).

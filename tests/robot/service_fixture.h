@@ -51,6 +51,7 @@ inline service::ServerOptions loopbackOptions(int threads = 2) {
   o.listen = "127.0.0.1:0";
   o.threads = threads;
   o.shutdown_grace_s = 2.0;
+  o.relocalize_async = false;  // frame-exact expectations; ServiceServer.BackgroundRelocalization tests the other
   return o;
 }
 

@@ -315,3 +315,47 @@ TEST(ServiceServer, AnAddressInUseIsAnIoError) {
 
 }  // namespace
 }  // namespace selfloc
+
+namespace selfloc {
+namespace {
+
+TEST(ServiceServer, BackgroundRelocalizationAnswersAtOnceThenSaysRelocalized) {
+  auto options = testing::loopbackOptions();
+  options.relocalize_async = true;
+  LocalizationServer server(testing::officeMap(), options, "office");
+  auto stub = stubFor(server);
+  grpc::ClientContext ctx;
+  setDeadline(ctx);
+  auto stream = stub->Localize(&ctx);
+  const auto& log = testing::officeLog();
+  std::size_t lost = 0, relocalized = 0, tracked = 0;
+  for (std::size_t k = 0; k < 40; ++k) {
+    ASSERT_TRUE(stream->Write(officeFrame(k)));
+    v1::Estimate e;
+    ASSERT_TRUE(stream->Read(&e));
+    ASSERT_EQ(e.sequence(), k);
+    if (e.kind() == v1::LOST) {
+      ASSERT_EQ(relocalized, 0u) << "lost after the fix at frame " << k;
+      ++lost;
+      // Let the background relocalization finish (immediate before three frames, ~0.1 s then).
+      std::this_thread::sleep_for(std::chrono::milliseconds(k == 2 ? 500 : 100));
+      continue;
+    }
+    ASSERT_TRUE(e.has_pose());
+    EXPECT_LT(std::hypot(e.pose().x() - log.scans[k].pose.x, e.pose().y() - log.scans[k].pose.y), 0.1) << k;
+    if (e.kind() == v1::RELOCALIZED) {
+      ++relocalized;
+      EXPECT_EQ(tracked, 0u);
+    } else {
+      ASSERT_EQ(e.kind(), v1::TRACKED);
+      ++tracked;
+    }
+  }
+  EXPECT_EQ(lost, 3u);  // frames 0 and 1 (too few), 2 (started the relocalization)
+  EXPECT_EQ(relocalized, 1u);
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+}  // namespace
+}  // namespace selfloc
