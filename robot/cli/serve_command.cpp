@@ -30,10 +30,10 @@ int runServeCommand(int argc, char** argv) {
                  "selfloc segment map (segments.txt); loaded once, read-only, shared by all robots")
       ->required();
   app.add_option("--listen", o.listen, "HOST:PORT to listen on (port 0: a free one, printed)")->capture_default_str();
-  app.add_option("--threads", o.threads, "frames computed at once, and the relocalizer's threads (0: all cores)")
+  app.add_option("--threads", o.threads, "frames tracked at once (0: all cores)")
       ->capture_default_str();
   app.add_option("--relocalize-threads", o.relocalize_threads,
-                 "threads for relocalizations, at a lower OS priority than tracking (0: all cores)")
+                 "threads for relocalizations (and the voting localizer's), at a lower OS priority than tracking")
       ->capture_default_str();
   app.add_option("--relocalize-scans", o.tracker.relocalize_scans,
                  "frames since the track was lost that a relocalization localizes together (by odometry)")
@@ -61,7 +61,9 @@ int runServeCommand(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  o.map.localizer.threads = o.threads;
+  // The voting localizer runs on the relocalization threads' priority only if it has no helpers of
+  // its own: oneTBB's workers would compete with tracking at full priority.
+  o.map.localizer.threads = o.relocalize_threads;
   o.relocalize_async = !sync;
   if (name.empty()) name = std::filesystem::path(map_path).stem().string();
 

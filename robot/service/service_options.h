@@ -17,7 +17,7 @@ struct ServiceMapOptions {
   double segment_point_step_m = 0.03;
   PointMapOptions point_map;  // the tracking map: lines fitted through the wall points
   VectorizeOptions vectorize;  // map_server grid -> wall segments for the voting localizer
-  LocalizerOptions localizer;  // threads: set from ServerOptions::threads
+  LocalizerOptions localizer;  // threads: `selfloc serve` sets ServerOptions::relocalize_threads
   void validate() const;       // throws InvalidArgument
 };
 
@@ -61,8 +61,7 @@ struct TrackerOptions {
 
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";
-  // Frames computed at once (the server's task_arena; 0: all cores). The voting localizer gets as
-  // many threads.
+  // Frames tracked at once (0: all cores).
   int threads = 0;
   // Relocalizations (tens of milliseconds each) run on their own threads at a lower OS priority, so
   // that a robot being relocalized never holds up the tracking of the others (a millisecond a frame).

@@ -71,6 +71,7 @@ def main():
     ap.add_argument("log")
     ap.add_argument("--to", default="127.0.0.1:50051", help="the server, HOST:PORT")
     ap.add_argument("--frames", type=int, default=0, help="at most N frames (0: all)")
+    ap.add_argument("--hz", type=float, default=10.0, help="frames per second (0: as fast as possible)")
     ap.add_argument("--stubs", default=None, help="folder holding selfloc_pb2.py and selfloc_pb2_grpc.py")
     args = ap.parse_args()
 
@@ -83,6 +84,7 @@ def main():
     largest = max(max(s[1]) for s in scans)
 
     sent = {}
+    start = time.monotonic()
 
     def frames():
         for k, (stamp, ranges, _, odom) in enumerate(scans):
@@ -93,6 +95,8 @@ def main():
             f.scan.ranges.extend(ranges)
             f.scan.ray_count = len(ranges)
             f.scan.range_max = min(40.0, 0.99 * largest)
+            if args.hz > 0:
+                time.sleep(max(0.0, start + k / args.hz - time.monotonic()))
             sent[k] = time.monotonic()
             yield f
 
@@ -106,6 +110,8 @@ def main():
         kinds[kind] = kinds.get(kind, 0) + 1
         if e.kind == pb.ERROR:
             print(f"frame {e.sequence}: error {e.error.code}: {e.error.message}")
+        elif not e.HasField("pose"):
+            print(f"frame {e.sequence}: {kind:11s} (no pose yet)  server {e.server_ms:.2f} ms")
         else:
             print(f"frame {e.sequence}: {kind:11s} x={e.pose.x:8.3f} y={e.pose.y:8.3f} "
                   f"theta={math.degrees(e.pose.theta):7.2f} deg  inliers {e.inlier_fraction:.2f}  "
