@@ -25,7 +25,8 @@ TEST(ServiceIntel, ReplayedIntoItsIntegratedMapTheServiceHoldsTheRobot) {
   service::ServerOptions so;
   so.listen = "127.0.0.1:0";
   so.threads = 2;
-  so.map.localizer.threads = 2;
+  so.relocalize_async = false;  // replayed as fast as possible: each fix on its own frame
+  so.map.localizer.threads = 1;
   service::LocalizationServer server(service::loadServiceMap((dir / "map.yaml").string(), so.map), so, "intel");
 
   service::ReplayOptions o;
