@@ -193,6 +193,8 @@ RelocalizationJob LocalizationSession::relocalizationJob(const SessionFrame& fra
   pending_.reset();
   RelocalizationJob job;
   job.predicted = p.predicted;
+  // Lost frames carry the odometry prediction on, so that the next one predicts from it.
+  if (p.predicted) pose_ = p.predicted;
   job.odometry = frame.odometry;
   job.scans = history_.size();
   // The frames seen since the track was lost, placed around this one by their odometry.

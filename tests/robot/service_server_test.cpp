@@ -52,7 +52,9 @@ TEST(ServiceServer, StreamsTheOfficeLogAndEveryPoseIsNearTheTruth) {
       continue;
     }
     ASSERT_TRUE(e.kind() == v1::TRACKED || e.kind() == v1::RELOCALIZED) << k << ": " << e.DebugString();
-    if (k == 2) EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+    if (k == 2) {
+      EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+    }
     ASSERT_TRUE(e.has_pose());
     EXPECT_LT(std::hypot(e.pose().x() - log.scans[k].pose.x, e.pose().y() - log.scans[k].pose.y), 0.1) << k;
     EXPECT_LT(std::abs(wrapAngle(e.pose().theta() - log.scans[k].pose.theta)), degToRad(2)) << k;
@@ -181,7 +183,7 @@ TEST(ServiceServer, MalformedAndOversizedBytesAreAnsweredOnTheSameStream) {
   options.max_receive_bytes = 1 << 20;
   LocalizationServer server(testing::officeMap(), options, "office");
   RawStream raw(server.address());
-  ASSERT_TRUE(raw.write(std::string("\xff\xff\xff\xff garbage, not a protobuf", 30)));
+  ASSERT_TRUE(raw.write("\xff\xff\xff\xff garbage, not a protobuf"));
   auto e = raw.read();
   ASSERT_TRUE(e);
   EXPECT_EQ(e->kind(), v1::ERROR);
@@ -295,7 +297,9 @@ TEST(ServiceServer, ShutdownAnswersTheFrameInFlightThenEndsTheStream) {
   // Either the frame reached the server before the shutdown (then it is answered) or the stream is
   // refused; never a frame taken and dropped.
   const bool answered = stream->Read(&e);
-  if (answered) EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+  if (answered) {
+    EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+  }
   EXPECT_FALSE(stream->Read(&e));
   const grpc::Status st = stream->Finish();
   EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE) << st.error_message();

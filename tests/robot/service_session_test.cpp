@@ -41,7 +41,9 @@ TEST(ServiceSession, TracksTheOfficeLogWithinCentimetresOfTheTruth) {
     worst = std::max(worst, err);
     tracked += e.kind == EstimateKind::Tracked;
     relocalized += e.kind == EstimateKind::Relocalized;
-    if (k == 2) EXPECT_EQ(e.kind, EstimateKind::Relocalized) << "no initial pose: the third frame is relocalized";
+    if (k == 2) {
+      EXPECT_EQ(e.kind, EstimateKind::Relocalized) << "no initial pose: the third frame is relocalized";
+    }
   }
   EXPECT_GE(tracked, frames - 5) << "tracked " << tracked << ", relocalized " << relocalized;
   RecordProperty("worst_error_m", std::to_string(worst));
@@ -56,7 +58,9 @@ TEST(ServiceSession, AKidnappedRobotIsRelocalized) {
     f.scan = log.scans[k].scan;
     f.odometry = log.scans[k].odom;
     const auto kind = session.process(f).kind;
-    if (k >= 2) ASSERT_NE(kind, EstimateKind::Lost) << k;
+    if (k >= 2) {
+      ASSERT_NE(kind, EstimateKind::Lost) << k;
+    }
   }
   // Carried 250 frames ahead: the odometry says it did not move.
   const Pose2 rebase = log.scans[19].odom * log.scans[270].odom.inverse();
