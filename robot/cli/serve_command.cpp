@@ -30,10 +30,10 @@ int runServeCommand(int argc, char** argv) {
                  "selfloc segment map (segments.txt); loaded once, read-only, shared by all robots")
       ->required();
   app.add_option("--listen", o.listen, "HOST:PORT to listen on (port 0: a free one, printed)")->capture_default_str();
-  app.add_option("--threads", o.threads, "frames computed at once, and the relocalizer's threads (0: all cores)")
+  app.add_option("--threads", o.threads, "frames tracked at once (0: all cores)")
       ->capture_default_str();
   app.add_option("--relocalize-threads", o.relocalize_threads,
-                 "threads for relocalizations, at a lower OS priority than tracking (0: all cores)")
+                 "threads for relocalizations (and the voting localizer's), at a lower OS priority than tracking")
       ->capture_default_str();
   app.add_option("--relocalize-scans", o.tracker.relocalize_scans,
                  "frames since the track was lost that a relocalization localizes together (by odometry)")
@@ -47,6 +47,10 @@ int runServeCommand(int argc, char** argv) {
   app.add_option("--track-min-inliers", o.tracker.min_inliers,
                  "fraction of a frame's returns on the map's walls for it to count as tracked")
       ->capture_default_str();
+  bool sync = false;
+  app.add_flag("--sync-relocalize", sync,
+               "a frame that needs relocalizing waits for it (default: answered LOST at once, the\n"
+               "relocalization runs in the background and the first frame tracked from it says RELOCALIZED)");
   app.add_option("--name", name, "the map's name frames may give (Frame.map); default: the file's stem");
   app.add_option("--max-frame-bytes", o.max_frame_bytes, "larger frames are answered INVALID_ARGUMENT")
       ->capture_default_str();
@@ -57,7 +61,10 @@ int runServeCommand(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  o.map.localizer.threads = o.threads;
+  // The voting localizer runs on the relocalization threads' priority only if it has no helpers of
+  // its own: oneTBB's workers would compete with tracking at full priority.
+  o.map.localizer.threads = o.relocalize_threads;
+  o.relocalize_async = !sync;
   if (name.empty()) name = std::filesystem::path(map_path).stem().string();
 
   // The signals are taken by sigwait below, not by a handler: gRPC's threads inherit the mask.

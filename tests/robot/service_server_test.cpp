@@ -52,7 +52,9 @@ TEST(ServiceServer, StreamsTheOfficeLogAndEveryPoseIsNearTheTruth) {
       continue;
     }
     ASSERT_TRUE(e.kind() == v1::TRACKED || e.kind() == v1::RELOCALIZED) << k << ": " << e.DebugString();
-    if (k == 2) EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+    if (k == 2) {
+      EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+    }
     ASSERT_TRUE(e.has_pose());
     EXPECT_LT(std::hypot(e.pose().x() - log.scans[k].pose.x, e.pose().y() - log.scans[k].pose.y), 0.1) << k;
     EXPECT_LT(std::abs(wrapAngle(e.pose().theta() - log.scans[k].pose.theta)), degToRad(2)) << k;
@@ -181,7 +183,7 @@ TEST(ServiceServer, MalformedAndOversizedBytesAreAnsweredOnTheSameStream) {
   options.max_receive_bytes = 1 << 20;
   LocalizationServer server(testing::officeMap(), options, "office");
   RawStream raw(server.address());
-  ASSERT_TRUE(raw.write(std::string("\xff\xff\xff\xff garbage, not a protobuf", 30)));
+  ASSERT_TRUE(raw.write("\xff\xff\xff\xff garbage, not a protobuf"));
   auto e = raw.read();
   ASSERT_TRUE(e);
   EXPECT_EQ(e->kind(), v1::ERROR);
@@ -295,7 +297,9 @@ TEST(ServiceServer, ShutdownAnswersTheFrameInFlightThenEndsTheStream) {
   // Either the frame reached the server before the shutdown (then it is answered) or the stream is
   // refused; never a frame taken and dropped.
   const bool answered = stream->Read(&e);
-  if (answered) EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+  if (answered) {
+    EXPECT_EQ(e.kind(), v1::RELOCALIZED);
+  }
   EXPECT_FALSE(stream->Read(&e));
   const grpc::Status st = stream->Finish();
   EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE) << st.error_message();
@@ -311,6 +315,50 @@ TEST(ServiceServer, AnAddressInUseIsAnIoError) {
   auto o = testing::loopbackOptions();
   o.listen = a.address();
   EXPECT_THROW(LocalizationServer(testing::officeMap(), o, "office"), IoError);
+}
+
+}  // namespace
+}  // namespace selfloc
+
+namespace selfloc {
+namespace {
+
+TEST(ServiceServer, BackgroundRelocalizationAnswersAtOnceThenSaysRelocalized) {
+  auto options = testing::loopbackOptions();
+  options.relocalize_async = true;
+  LocalizationServer server(testing::officeMap(), options, "office");
+  auto stub = stubFor(server);
+  grpc::ClientContext ctx;
+  setDeadline(ctx);
+  auto stream = stub->Localize(&ctx);
+  const auto& log = testing::officeLog();
+  std::size_t lost = 0, relocalized = 0, tracked = 0;
+  for (std::size_t k = 0; k < 40; ++k) {
+    ASSERT_TRUE(stream->Write(officeFrame(k)));
+    v1::Estimate e;
+    ASSERT_TRUE(stream->Read(&e));
+    ASSERT_EQ(e.sequence(), k);
+    if (e.kind() == v1::LOST) {
+      ASSERT_EQ(relocalized, 0u) << "lost after the fix at frame " << k;
+      ++lost;
+      // Let the background relocalization finish (immediate before three frames, ~0.1 s then).
+      std::this_thread::sleep_for(std::chrono::milliseconds(k == 2 ? 500 : 100));
+      continue;
+    }
+    ASSERT_TRUE(e.has_pose());
+    EXPECT_LT(std::hypot(e.pose().x() - log.scans[k].pose.x, e.pose().y() - log.scans[k].pose.y), 0.1) << k;
+    if (e.kind() == v1::RELOCALIZED) {
+      ++relocalized;
+      EXPECT_EQ(tracked, 0u);
+    } else {
+      ASSERT_EQ(e.kind(), v1::TRACKED);
+      ++tracked;
+    }
+  }
+  EXPECT_EQ(lost, 3u);  // frames 0 and 1 (too few), 2 (started the relocalization)
+  EXPECT_EQ(relocalized, 1u);
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
 }
 
 }  // namespace
