@@ -58,7 +58,8 @@ TrackState initTrack(const EdgeObservation& z, const EdgeTrackerOptions& o) {
   TrackState s;
   s.x(0) = wrapAngle(z.azimuth_rad);
   double rho = o.initial_inverse_distance_per_m, srho = o.initial_inverse_distance_sigma_per_m;
-  if (z.distance_m && *z.distance_m > 0.0) std::tie(rho, srho) = inverseDistance(*z.distance_m, o);
+  if (z.distance_m && *z.distance_m > 0.0 && std::isfinite(*z.distance_m))
+    std::tie(rho, srho) = inverseDistance(*z.distance_m, o);
   s.x(1) = rho;
   s.P = Eigen::Vector2d(o.azimuth_sigma_rad * o.azimuth_sigma_rad, srho * srho).asDiagonal();
   clampInverseDistance(s, o);
@@ -104,7 +105,7 @@ TrackState predictTrack(const TrackState& s, const Pose2& u, const Eigen::Matrix
 }
 
 TrackInnovation trackInnovation(const TrackState& s, const EdgeObservation& z, const EdgeTrackerOptions& o) {
-  const bool with_d = z.distance_m && *z.distance_m > 0.0;
+  const bool with_d = z.distance_m && *z.distance_m > 0.0 && std::isfinite(*z.distance_m);
   const int n = with_d ? 2 : 1;
   TrackInnovation in;
   in.nu.resize(n);
@@ -162,6 +163,7 @@ void EdgeTracker::step(std::size_t frame, double t, const Pose2& odometry,
       double best = o_.max_gate_rad;
       bool found = false;
       for (const auto& z : detections) {
+        if (!std::isfinite(z.azimuth_rad)) continue;
         const double d = wrapAngle(z.azimuth_rad - tr.azimuth());
         if (std::abs(d) < std::abs(best)) {
           best = d;
@@ -192,6 +194,7 @@ void EdgeTracker::step(std::size_t frame, double t, const Pose2& odometry,
   std::vector<Pair> pairs;
   for (std::size_t i = 0; i < tracks_.size(); ++i)
     for (std::size_t j = 0; j < detections.size(); ++j) {
+      if (!std::isfinite(detections[j].azimuth_rad)) continue;  // a broken detection is no detection
       TrackInnovation in = trackInnovation(tracks_[i].state, detections[j], o_);
       if (std::abs(in.nu(0)) > o_.max_gate_rad) continue;
       if (in.mahalanobis2 > (in.dof() == 2 ? gate2 : gate1)) continue;
@@ -234,7 +237,7 @@ void EdgeTracker::step(std::size_t frame, double t, const Pose2& odometry,
   // response of the same edge).
   const std::size_t n_old = tracks_.size();
   for (std::size_t j = 0; j < detections.size(); ++j) {
-    if (det_used[j]) continue;
+    if (det_used[j] || !std::isfinite(detections[j].azimuth_rad)) continue;
     bool near = false;
     for (std::size_t i = 0; i < n_old && !near; ++i)
       near = std::abs(wrapAngle(detections[j].azimuth_rad - tracks_[i].azimuth())) < o_.min_birth_separation_rad;

@@ -125,7 +125,7 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
     PointMeasurement upd;
     upd.bearing_rad = z.azimuth_rad;
     upd.bearing_sigma_rad = o_.bearing_sigma_rad;
-    if (o_.use_distance && z.distance_m && *z.distance_m > 0.0) {
+    if (o_.use_distance && z.distance_m && *z.distance_m > 0.0 && std::isfinite(*z.distance_m)) {
       const double d = *z.distance_m;
       upd.range_m = d;
       upd.range_sigma_m = o_.distance_sigma_floor_m + o_.distance_sigma_rel * d + o_.distance_sigma_quad_per_m * d * d;

@@ -221,5 +221,16 @@ TEST(OmniTracker, BirthsConfirmationsAndDeaths) {
   EXPECT_THROW(EdgeTracker{o}, InvalidArgument);
 }
 
+TEST(OmniTracker, BrokenDetectionsAreIgnored) {
+  EdgeTracker t;
+  t.step(0, 0.0, Pose2(), {{0.5, 2.0}, {NAN, 1.0}, {-1.0, NAN}, {2.0, -3.0}});
+  ASSERT_EQ(t.assignment().size(), 4u);
+  EXPECT_EQ(t.assignment()[1], -1);
+  EXPECT_EQ(t.tracks().size(), 3u);
+  for (const auto& tr : t.tracks()) EXPECT_TRUE(tr.state.x.allFinite() && tr.state.P.allFinite());
+  t.step(1, 0.1, Pose2(0.1, 0, 0), {{0.5, 2.0}, {NAN, NAN}});
+  for (const auto& tr : t.tracks()) EXPECT_TRUE(tr.state.x.allFinite() && tr.state.P.allFinite());
+}
+
 }  // namespace
 }  // namespace selfloc::omni
