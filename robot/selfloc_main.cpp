@@ -487,7 +487,7 @@ const Command kCommands[] = {
 
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
-    {"floorcam", "floor camera: calibrate, simulate (paper section 2)", cli::runFloorcamCommand},
+    {"floorcam", "floor camera: calibrate, compare, simulate (paper section 2)", cli::runFloorcamCommand},
 };
 
 void printUsage(std::FILE* f) {

@@ -8,6 +8,7 @@ add_library(selfloc_sensors
   sim/floorcam_render.cpp
   floorcam/calibration.cpp
   floorcam/calibration_io.cpp
+  floorcam/calibrate_images.cpp
   floorcam/homography_estimation.cpp
   floorcam/image_io.cpp
   floorcam/square_detection.cpp

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -12,6 +13,8 @@
 #include "engine/error.h"
 #include "robot/atomic_file.h"
 #include "robot/progress.h"
+#include "engine/vision/floor_calibration_error.h"
+#include "sensors/floorcam/calibrate_images.h"
 #include "sensors/floorcam/calibration.h"
 #include "sensors/floorcam/calibration_io.h"
 #include "sensors/floorcam/image_io.h"
@@ -47,6 +50,7 @@ struct CalibrateArgs {
 
 int runCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   floorcam::CalibrationOptions opt;
   opt.square_side_m = a.square_m;
   opt.validate();
@@ -54,56 +58,51 @@ int runCalibrate(const CalibrateArgs& a) {
     throw InvalidArgument("calibrate needs at least " + std::to_string(opt.min_images) + " images, got " +
                           std::to_string(a.images.size()));
   const auto lines = floorcam::readPosesFile(a.poses);
-  std::map<std::string, const floorcam::PoseLine*> by_name;
-  for (const auto& l : lines) by_name[l.image_name] = &l;
-  // The images in POSES.txt's order: its first line's image defines frame S and the robot frame of T.
-  std::map<std::string, std::string> path_of;
+  std::vector<floorcam::CalibrationImage> images;
   for (const auto& p : a.images) {
     const std::string base = fs::path(p).filename().string();
-    if (!by_name.count(base)) throw InvalidArgument("image " + p + " has no line in " + a.poses);
-    if (path_of.count(base)) throw InvalidArgument("image name " + base + " is given twice");
-    path_of[base] = p;
+    bool listed = false;
+    for (const auto& l : lines) listed = listed || l.image_name == base;
+    if (!listed) throw InvalidArgument("image " + p + " has no line in " + a.poses);
+    images.push_back({p, floorcam::readColorImage(p)});
   }
-  std::vector<floorcam::CalibrationView> views;
-  int width = 0, height = 0;
-  std::string first_name;
-  for (const auto& l : lines) {
-    const auto it = path_of.find(l.image_name);
-    if (it == path_of.end()) continue;  // a line for an image not given: not used
-    const cv::Mat img = floorcam::readColorImage(it->second);
-    if (views.empty()) {
-      width = img.cols;
-      height = img.rows;
-      first_name = it->second;
-    } else if (img.cols != width || img.rows != height) {
-      throw InvalidArgument("image " + it->second + " is " + std::to_string(img.cols) + " x " +
-                            std::to_string(img.rows) + " but " + first_name + " is " + std::to_string(width) +
-                            " x " + std::to_string(height) + ": all calibration images must have one size");
-    }
-    std::string why;
-    const auto sq = floorcam::detectSquare(img, {}, &why);
-    if (!sq) throw InvalidArgument("no calibration square found in image " + it->second + ": " + why);
-    views.push_back({it->second, sq->vertices_px, l.pose});
-  }
-  const auto t1 = std::chrono::steady_clock::now();
-  const floorcam::CalibrationResult r = floorcam::calibrateFloorCamera(views, width, height, opt);
-  const auto t2 = std::chrono::steady_clock::now();
-  const double detect_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-  const double fit_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  const double read_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const floorcam::ImageCalibration ic = floorcam::calibrateFromImages(images, lines, a.poses, opt);
+  const floorcam::CalibrationResult& r = ic.result;
   writeFileAtomically(a.out, floorcam::formatCalibrationYaml(
-                                 r.calibration, {"selfloc floorcam calibrate: " + std::to_string(views.size()) +
+                                 r.calibration, {"selfloc floorcam calibrate: " + std::to_string(ic.views.size()) +
                                                  " images, square " + fmtNum(a.square_m, 3) + " m",
                                                  "reprojection rms " + fmtNum(r.rms_reprojection_px) + " px, max " +
                                                      fmtNum(r.max_reprojection_px) + " px"}));
-  std::printf("images       %zu (frame S from %s), %d x %d\n", views.size(), views[0].name.c_str(), width, height);
+  std::printf("images       %zu (frame S from %s), %d x %d\n", ic.views.size(), ic.views[0].name.c_str(),
+              r.calibration.image_width, r.calibration.image_height);
   std::printf("M            phase 1 rms %.4f px on the first image\n", r.phase1_rms_px);
   std::printf("T            alpha %.5f rad  dx %.5f m  dy %.5f m  (phase 2 floor rms %.5f m, pose information %.4f)\n",
               r.calibration.T.alpha_rad, r.calibration.T.dx_m, r.calibration.T.dy_m, r.phase2_rms_m,
               r.pose_information);
   std::printf("reprojection rms %.4f px, max %.4f px over all vertices of all images\n", r.rms_reprojection_px,
               r.max_reprojection_px);
-  std::printf("time         %.1f ms reading and detection, %.1f ms estimation\n", detect_ms, fit_ms);
+  const double cpu_ms = 1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  std::printf("time         %.1f ms reading, %.1f ms square detection, %.2f ms estimation (wall); %.1f ms CPU in all\n",
+              read_ms, ic.detect_ms, ic.estimate_ms, cpu_ms);
   std::printf("wrote        %s\n", a.out.c_str());
+  return 0;
+}
+
+// ---- compare ----
+struct CompareArgs {
+  std::string calib, truth;
+  double range_m = 2.0;
+};
+
+int runCompare(const CompareArgs& a) {
+  const auto est = floorcam::readCalibrationYaml(a.calib);
+  const auto truth = floorcam::readCalibrationYaml(a.truth);
+  vision::FloorErrorOptions o;
+  o.range_m = a.range_m;
+  const vision::FloorError e = vision::floorCalibrationError(truth, est, o);
+  std::printf("floor error  max %.5f m  mean %.5f m  over %zu floor points within %.2f m ahead and in view\n", e.max_m,
+              e.mean_m, e.points, a.range_m);
   return 0;
 }
 
@@ -251,6 +250,18 @@ void addFloorcamCalibrationCommands(CLI::App& group, FloorcamAction& action) {
   c->add_option("--square", ca->square_m, "side of the white square, metres")->capture_default_str();
   c->add_option("--out", ca->out, "the calibration file to write (CALIB.yaml)")->required();
   c->callback([ca, &action] { action = [ca] { return runCalibrate(*ca); }; });
+
+  auto cm = std::make_shared<CompareArgs>();
+  CLI::App* m = group.add_subcommand(
+      "compare", "Floor error of a calibration against the true one (CAMERA.md's acceptance figure).");
+  m->footer(
+      "Random floor points within --range of the robot origin, ahead of it (x > 0) and in view of TRUTH, are\n"
+      "mapped to their true pixel and back to the floor through CALIB; prints the largest and the mean\n"
+      "distance (CAMERA.md: the largest must be below 0.01 m within 2 m).");
+  m->add_option("CALIB", cm->calib, "the calibration to score (CALIB.yaml)")->required();
+  m->add_option("TRUTH", cm->truth, "the true calibration (e.g. calib_truth.yaml of floorcam simulate)")->required();
+  m->add_option("--range", cm->range_m, "metres from the robot origin")->capture_default_str();
+  m->callback([cm, &action] { action = [cm] { return runCompare(*cm); }; });
 
   auto sa = std::make_shared<SimulateArgs>();
   CLI::App* s = group.add_subcommand(

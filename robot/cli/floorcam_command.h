@@ -18,7 +18,7 @@ using FloorcamAction = std::function<int()>;
 // Adds one or more subcommands to `group`; each sets `action` from its callback when chosen.
 using FloorcamRegistrar = void (*)(CLI::App& group, FloorcamAction& action);
 
-// This file's subcommands: calibrate, simulate.
+// This file's subcommands: calibrate, compare, simulate.
 void addFloorcamCalibrationCommands(CLI::App& group, FloorcamAction& action);
 // The image analysis half (floorana, robot/cli/floorcam_analysis_command.cpp): analyze, map, evaluate.
 void addFloorcamAnalysisCommands(CLI::App& group, FloorcamAction& action);

@@ -106,13 +106,23 @@ bool refineSide(const cv::Mat& g, const Vec2& a, const Vec2& b, const Vec2& cent
     pts.emplace_back(static_cast<float>(p.x() + best * n.x()), static_cast<float>(p.y() + best * n.y()));
   }
   if (pts.size() < 6) return false;
+  auto distance = [&line](const cv::Point2f& p) { return (p.x - line[2]) * line[1] - (p.y - line[3]) * line[0]; };
+  // A robust line, then least squares on its inliers: a dark speck or a grout line of the floor next to
+  // the edge moves some edge points, and they must not tilt the side.
   cv::fitLine(pts, line, cv::DIST_HUBER, 0, 0.01, 0.01);
+  std::vector<double> ad;
+  for (const auto& p : pts) ad.push_back(std::abs(distance(p)));
+  std::vector<double> sorted = ad;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double limit = std::max(0.1, 3.0 * 1.4826 * sorted[sorted.size() / 2]);
+  std::vector<cv::Point2f> inliers;
+  for (std::size_t k = 0; k < pts.size(); ++k)
+    if (ad[k] <= limit) inliers.push_back(pts[k]);
+  if (inliers.size() < 6) return false;
+  cv::fitLine(inliers, line, cv::DIST_L2, 0, 0.01, 0.01);
   double s2 = 0;
-  for (const auto& p : pts) {
-    const double d = (p.x - line[2]) * line[1] - (p.y - line[3]) * line[0];
-    s2 += d * d;
-  }
-  rms = std::sqrt(s2 / pts.size());
+  for (const auto& p : inliers) s2 += distance(p) * distance(p);
+  rms = std::sqrt(s2 / inliers.size());
   return true;
 }
 

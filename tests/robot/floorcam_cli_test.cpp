@@ -21,13 +21,13 @@ namespace {
 namespace fs = std::filesystem;
 const std::string kBinary = std::string(SELFLOC_BIN_DIR) + "/selfloc";
 
-struct Run {
+struct CliRun {
   int code = -1;
   std::string out;  // stdout and stderr
 };
 
-Run run(const std::string& args) {
-  Run r;
+CliRun run(const std::string& args) {
+  CliRun r;
   const std::string cmd = kBinary + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -83,7 +83,7 @@ class FloorcamCli : public testing::TempDirTest {
 
 TEST_F(FloorcamCli, CalibratesDrawnSquares) {
   const auto names = writeViews(good_);
-  const Run r = run(calibrate(images(names)));
+  const CliRun r = run(calibrate(images(names)));
   ASSERT_EQ(r.code, 0) << r.out;
   const auto c = floorcam::readCalibrationYaml(path("CALIB.yaml"));
   EXPECT_EQ(c.image_width, 768);
@@ -96,7 +96,7 @@ TEST_F(FloorcamCli, CalibratesDrawnSquares) {
 TEST_F(FloorcamCli, EachBadInputIsAClearErrorAndWritesNothing) {
   auto names = writeViews(good_);
   auto expectError = [&](const std::string& args, const std::string& needle) {
-    const Run r = run(args);
+    const CliRun r = run(args);
     EXPECT_EQ(r.code, 1) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("selfloc: error: "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.out;
@@ -138,7 +138,7 @@ TEST_F(FloorcamCli, EachBadInputIsAClearErrorAndWritesNothing) {
 
 TEST_F(FloorcamCli, SimulateWritesADriveThatCalibrates) {
   write("plan.txt", "wall -1 -2 6 -2\nwall -1 2 6 2\nbox 2.5 0.3 0.3 0.3 20\nwaypoint 0 0\nwaypoint 3 0\n");
-  const Run s = run("floorcam simulate " + path("plan.txt") + " --out " + path("drive") +
+  const CliRun s = run("floorcam simulate " + path("plan.txt") + " --out " + path("drive") +
                     " --frames 2 --supersampling 1 --camera wide --texture wood");
   ASSERT_EQ(s.code, 0) << s.out;
   for (const char* f : {"frames/000000.png", "frames/000001.png", "masks/000001.png", "POSES.txt",
@@ -151,12 +151,12 @@ TEST_F(FloorcamCli, SimulateWritesADriveThatCalibrates) {
   std::string imgs;
   for (const auto& e : fs::directory_iterator(path("drive") + "/calibration"))
     if (e.path().extension() == ".png") imgs += " " + e.path().string();
-  const Run c = run("floorcam calibrate" + imgs + " --poses " + path("drive") + "/calibration/POSES.txt --out " +
+  const CliRun c = run("floorcam calibrate" + imgs + " --poses " + path("drive") + "/calibration/POSES.txt --out " +
                     path("CALIB.yaml"));
   ASSERT_EQ(c.code, 0) << c.out;
   EXPECT_TRUE(fs::exists(path("CALIB.yaml")));
   // An existing non-empty output is refused.
-  const Run again = run("floorcam simulate " + path("plan.txt") + " --out " + path("drive") + " --frames 1");
+  const CliRun again = run("floorcam simulate " + path("plan.txt") + " --out " + path("drive") + " --frames 1");
   EXPECT_EQ(again.code, 1);
   EXPECT_NE(again.out.find("exists"), std::string::npos);
 }
