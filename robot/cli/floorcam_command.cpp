@@ -267,7 +267,8 @@ void addFloorcamCalibrationCommands(CLI::App& group, FloorcamAction& action) {
   CLI::App* s = group.add_subcommand(
       "simulate", "Renders a floor-camera drive through a floor plan, with a calibration sequence and the truth.");
   s->footer(
-      "DIR/frames/NNNNNN.png   the camera's frames along the plan's waypoints (768 x 576, BGR PNG)\n"
+      "DIR/frames/NNNNNN.png   the camera's frames along the plan's waypoints (768 x 576, BGR PNG; doors\n"
+      "                        open, walls 2.5 m and boxes 0.8 m high)\n"
       "DIR/masks/NNNNNN.png    the true free floor (255: the ray through the pixel centre meets the\n"
       "                        floor before any obstacle; 0 otherwise)\n"
       "DIR/POSES.txt           'NNNNNN.png x y theta', the true robot pose in the plan's frame\n"

@@ -89,10 +89,18 @@ void FloorRenderOptions::validate() const {
     throw InvalidArgument("floor render: square_albedo must be in (0, 1]");
 }
 
-FloorScene FloorScene::fromPlan(const FloorPlan& plan) {
+FloorScene FloorScene::fromPlan(const FloorPlan& plan, const std::vector<std::string>& closed_doors) {
   FloorScene s;
   s.walls = plan.walls;
-  for (const auto& d : plan.doors) s.walls.push_back(d.leaf);
+  for (const auto& name : closed_doors) {
+    bool found = false;
+    for (const auto& d : plan.doors)
+      if (d.name == name) {
+        s.walls.push_back(d.leaf);
+        found = true;
+      }
+    if (!found) throw InvalidArgument("floor plan has no door named '" + name + "'");
+  }
   s.boxes = plan.boxes;
   return s;
 }

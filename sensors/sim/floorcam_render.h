@@ -82,8 +82,9 @@ struct FloorScene {
   std::vector<Box> boxes;      // vertical prisms of box_height_m
   std::optional<CalibrationSquare> square;
 
-  // Walls, doors (all closed) and boxes of a plan.
-  static FloorScene fromPlan(const FloorPlan& plan);
+  // Walls, the named doors closed (the others open, as the plan's route needs them) and boxes of a
+  // plan. An unknown door name raises InvalidArgument.
+  static FloorScene fromPlan(const FloorPlan& plan, const std::vector<std::string>& closed_doors = {});
 };
 
 struct RenderedFloorFrame {
