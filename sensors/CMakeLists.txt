@@ -8,6 +8,7 @@ add_library(selfloc_sensors
   laser/odometry.cpp
   floorcam/calibration.cpp
   floorcam/calibration_io.cpp
+  floorcam/calibrate_images.cpp
   floorcam/dynamic_threshold.cpp
   floorcam/floor_analysis.cpp
   floorcam/floor_mapping.cpp

@@ -560,7 +560,7 @@ const cli::CommandGroup kGroups[] = {
        std::fprintf(stderr, "usage: selfloc bench moments [--threads N] [--json FILE]\n");
        return 2;
      }},
-    {"floorcam", "floor camera: calibrate, simulate (paper section 2)", cli::runFloorcamCommand},
+    {"floorcam", "floor camera: calibrate, compare, simulate (paper section 2)", cli::runFloorcamCommand},
     {"omni", "omnidirectional camera: edges, simulate, bench (CAMERA.md section 2)", cli::runOmniCommand},
     {"serve", "live localization service over gRPC (robot/service/selfloc.proto)", cli::runServeCommand},
     {"replay", "streams a log into a running service as live robots; latency and errors", cli::runReplayCommand},
