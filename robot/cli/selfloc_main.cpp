@@ -7,6 +7,7 @@
 #include <iostream>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "engine/error.h"
 #include "engine/matching/matcher.h"
@@ -554,10 +555,10 @@ const Command kCommands[] = {
 const cli::CommandGroup kGroups[] = {
     {"plan", "plans a path on a map; `plan explore` explores a simulated plan; `plan bench`", cli::runPlanCommand},
     {"coop", "cooperative localization of n robots: distributed Kalman update over DDS (section 5)", runCoopCommand},
-    {"bench", "benchmarks of the parallel kernels: moments",
+    {"bench", "benchmarks: moments (the moment image), plan (visibility graph against grid A*)",
      [](int argc, char** argv) -> int {
        if (argc >= 2 && std::strcmp(argv[1], "moments") == 0) return cli::runBenchMoments(argc - 1, argv + 1);
-       std::fprintf(stderr, "usage: selfloc bench moments [--threads N] [--json FILE]\n");
+       std::fprintf(stderr, "usage: selfloc bench moments [--threads N] [--json FILE] | selfloc bench plan ...\n");
        return 2;
      }},
     {"floorcam", "floor camera: calibrate, compare, simulate (paper section 2)", cli::runFloorcamCommand},
@@ -588,6 +589,21 @@ int main(int argc, char** argv) {
       !std::strcmp(argv[1], "help")) {
     printUsage(argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
+  }
+  // The names the issues give: `simulate floorcam|omni|explore` and `bench plan` are the groups'
+  // own `floorcam simulate`, `omni simulate`, `plan explore` and `plan bench`.
+  std::vector<char*> alias(argv, argv + argc);
+  if (argc >= 3) {
+    const std::string first = argv[1], second = argv[2];
+    const auto swap = [&](const char* group, const char* sub) {
+      alias[1] = const_cast<char*>(group);
+      alias[2] = const_cast<char*>(sub);
+      argv = alias.data();
+    };
+    if (first == "simulate" && second == "floorcam") swap("floorcam", "simulate");
+    else if (first == "simulate" && second == "omni") swap("omni", "simulate");
+    else if (first == "simulate" && second == "explore") swap("plan", "explore");
+    else if (first == "bench" && second == "plan") swap("plan", "bench");
   }
   for (const auto& c : kCommands) {
     if (c.spec->name != argv[1]) continue;
