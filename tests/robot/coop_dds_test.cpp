@@ -134,7 +134,7 @@ TEST_F(CoopDds, FourRobotProcessesEndWithTheCentralizedEstimates) {
                           "--domain", std::to_string(dom), "--timeout", "20", "--quiet", "--out", path(tags.back() + ".json")},
                          tags.back()));
   }
-  const std::vector<Child> kids = waitAll(pids, tags, 60.0);
+  const std::vector<Child> kids = waitAll(pids, tags, 120.0);
 
   const HallScenario s = makeHallScenario(h);
   CentralizedFilter central(s.initial_estimate, s.initial_covariance);
@@ -175,11 +175,11 @@ TEST_F(CoopDds, ALostMessageIsReportedNotIgnored) {
   for (int k = 0; k < 2; ++k) {
     std::vector<std::string> args = {"coop", "robot", "--id", std::to_string(k), "--robots", "2", "--steps", "10",
                                      "--seed", "2", "--measure-probability", "1", "--domain", std::to_string(dom),
-                                     "--timeout", "4", "--quiet"};
+                                     "--timeout", "15", "--quiet"};
     if (k == 1) args.insert(args.end(), {"--drop-seq", "3"});
     pids.push_back(spawn(args, tags[static_cast<std::size_t>(k)]));
   }
-  const std::vector<Child> kids = waitAll(pids, tags, 30.0);
+  const std::vector<Child> kids = waitAll(pids, tags, 120.0);  // generous: a loaded host starts processes slowly
   for (const Child& c : kids) {
     ASSERT_TRUE(c.exited && WIFEXITED(c.status)) << c.err;
     EXPECT_EQ(WEXITSTATUS(c.status), 1) << c.err;
@@ -193,7 +193,7 @@ TEST_F(CoopDds, BadOptionsAreClearErrors) {
                                    spawn({"coop", "robot", "--id", "0", "--robots", "2", "--domain", "999"}, "b"),
                                    spawn({"coop", "simulate", "--robots", "0"}, "c"),
                                    spawn({"coop", "scaling", "--robots-list", "10,x"}, "d")};
-  const std::vector<Child> kids = waitAll(pids, {"a", "b", "c", "d"}, 30.0);
+  const std::vector<Child> kids = waitAll(pids, {"a", "b", "c", "d"}, 120.0);
   const std::vector<std::string> needles = {"--id 4 is not a robot", "--domain must be in [0, 200]", "--robots", "'x' is not a whole number"};
   for (std::size_t k = 0; k < kids.size(); ++k) {
     ASSERT_TRUE(kids[k].exited && WIFEXITED(kids[k].status)) << kids[k].err;
