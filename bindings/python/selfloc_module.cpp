@@ -55,7 +55,6 @@ laser::LaserScan scanOf(const py::object& o) {
 // misspelt option is the same error as in a --config file.
 config::Configuration configurationOf(const py::kwargs& kwargs, const char* section) {
   std::string yaml;
-  std::string top;
   for (const auto& kv : kwargs) {
     const std::string key = py::str(kv.first);
     const std::string value = py::str(py::module_::import("json").attr("dumps")(kv.second));

@@ -58,7 +58,7 @@ class Reader {
     }
   }
 
-  // The top level of the file: plain keys and sections, read by the caller.
+  // The value under `key`, marked as read; an undefined node when absent (no insertion: const lookup).
   YAML::Node child(const char* key) {
     if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
     const YAML::Node& c = node_;  // const: operator[] must not insert
