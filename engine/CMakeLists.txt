@@ -6,6 +6,7 @@
 # Eigen + oneTBB; Ceres (pose_graph_covariance.cpp only, PRIVATE).
 add_library(selfloc_engine
   geometry/free_space.cpp
+  grid/cell_limit.cpp
   grid/likelihood_field.cpp
   grid/occupancy_grid.cpp
   grid/vectorize.cpp

@@ -23,6 +23,7 @@ add_library(selfloc_robot
   io/atomic_file.cpp
   io/format.cpp
   io/json_writer.cpp
+  io/line_reader.cpp
   io/map_io.cpp
   io/segment_map_io.cpp
   io/svg.cpp

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 
 namespace selfloc {
 
@@ -36,11 +37,11 @@ LikelihoodField::LikelihoodField(const std::vector<Segment>& map, const Likeliho
     for (const Vec2& p : {s.a, s.b}) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   lo.array() -= o.max_distance + o.cell;
   hi.array() += o.max_distance + o.cell;
+  checkCells(std::ceil((hi.x() - lo.x()) / o.cell) + 1, std::ceil((hi.y() - lo.y()) / o.cell) + 1,
+             "map too large for a likelihood field at " + std::to_string(o.cell) + " m");
   origin_ = lo;
   width_ = static_cast<long>(std::ceil((hi.x() - lo.x()) / o.cell)) + 1;
   height_ = static_cast<long>(std::ceil((hi.y() - lo.y()) / o.cell)) + 1;
-  if (static_cast<double>(width_) * static_cast<double>(height_) > double(1 << 28))
-    throw InvalidArgument("map too large for a likelihood field at " + std::to_string(o.cell) + " m");
   const std::size_t cells = static_cast<std::size_t>(width_ * height_);
   distance_.assign(cells, static_cast<float>(o.max_distance));
   ux_.assign(cells, 0.0f);

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 
 namespace selfloc {
 
@@ -17,6 +18,7 @@ void OccupancyGrid::validate() const {
   // Compared in double so that an absurd width * height cannot overflow before the test.
   if (static_cast<double>(width) * static_cast<double>(height) > static_cast<double>(VoteGrid::kMaxCells))
     fail(std::to_string(width) + " x " + std::to_string(height) + " cells is more than 2^28");
+  checkCells(static_cast<double>(width), static_cast<double>(height), "occupancy grid");
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (cells.size() != n)
     fail("holds " + std::to_string(cells.size()) + " cells, " + std::to_string(width) + " x " +

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 
 namespace selfloc {
 
@@ -134,7 +135,10 @@ void VoteGrid::reserve(const CellIndex& lo, const CellIndex& hi) {
   CellIndex mlo{nlo.x - ((!had || lo.x < store_min_.x) ? mx : 0), nlo.y - ((!had || lo.y < store_min_.y) ? my : 0)};
   CellIndex mhi{nhi.x + ((!had || hi.x >= store_min_.x + store_w_) ? mx : 0),
                 nhi.y + ((!had || hi.y >= store_min_.y + store_h_) ? my : 0)};
-  if (cells(mlo, mhi) > static_cast<double>(kMaxCells)) {
+  checkCells(static_cast<double>(nhi.x - nlo.x) + 1.0, static_cast<double>(nhi.y - nlo.y) + 1.0,
+             "vote grid: growing to cover cells (" + std::to_string(nlo.x) + ", " + std::to_string(nlo.y) + ") .. (" +
+                 std::to_string(nhi.x) + ", " + std::to_string(nhi.y) + ")");
+  if (cells(mlo, mhi) > static_cast<double>(std::min(kMaxCells, maxCells()))) {
     mlo = nlo;
     mhi = nhi;
   }

@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 
 namespace selfloc {
 
@@ -256,13 +257,12 @@ VotingLocalizer::VotingLocalizer(std::vector<Segment> map_segments, LocalizerOpt
     for (const Vec2& p : {s.a, s.b}) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   lo.array() -= options_.margin;
   hi.array() += options_.margin;
+  checkCells(std::ceil((hi.x() - lo.x()) / options_.cell) + 1, std::ceil((hi.y() - lo.y()) / options_.cell) + 1,
+             "complete map too large for a " + std::to_string(options_.cell) + " m voting (Gaussian-sum) array");
   grid_.origin = lo;
   grid_.cell = options_.cell;
   grid_.width = static_cast<long>(std::ceil((hi.x() - lo.x()) / options_.cell)) + 1;
   grid_.height = static_cast<long>(std::ceil((hi.y() - lo.y()) / options_.cell)) + 1;
-  if (static_cast<double>(grid_.width) * static_cast<double>(grid_.height) > double(1 << 27))
-    throw InvalidArgument("complete map too large for a " + std::to_string(options_.cell) +
-                          " m voting array");
   arena_ = options_.threads > 0 ? std::make_unique<tbb::task_arena>(options_.threads)
                                 : std::make_unique<tbb::task_arena>();
 }

@@ -217,7 +217,10 @@ std::vector<Pose2> restartStarts(const std::vector<std::pair<double, Pose2>>& sc
                                  const IntegrateOptions& options) {
   const double d = options.search_restart_offset, r = degToRad(options.search_restart_rotation_deg);
   std::vector<Pose2> contenders;  // distinct: the grid around one covers those within half a step of it
-  for (const auto& [score, T] : scored) {
+  for (const auto& entry : scored) {
+    // Not a structured binding: clang 14 cannot capture one in the lambda below.
+    const double score = entry.first;
+    const Pose2& T = entry.second;
     if (score < best_score - options.alternative_margin) continue;
     const bool seen = std::any_of(contenders.begin(), contenders.end(), [&](const Pose2& c) {
       return std::hypot(c.x - T.x, c.y - T.y) < d / 2 && std::abs(wrapAngle(c.theta - T.theta)) < r / 2;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 
 namespace selfloc {
 
@@ -59,6 +60,9 @@ SegmentIndex::SegmentIndex(const std::vector<Segment>& m1, double max_distance, 
   }
   x0_ = xmin - max_distance - cell_;
   y0_ = ymin - max_distance - cell_;
+  const char* what = "segment index: the segments' extent";
+  checkCells(std::floor((xmax + max_distance + cell_ - x0_) / cell_) + 1,
+             std::floor((ymax + max_distance + cell_ - y0_) / cell_) + 1, what);
   nx_ = static_cast<long>((xmax + max_distance + cell_ - x0_) / cell_) + 1;
   ny_ = static_cast<long>((ymax + max_distance + cell_ - y0_) / cell_) + 1;
 
@@ -68,6 +72,13 @@ SegmentIndex::SegmentIndex(const std::vector<Segment>& m1, double max_distance, 
   // max_distance + (0.25 + 0.71) cells of it: a cell of margin covers both.
   std::vector<std::pair<long, std::uint32_t>> pairs;
   const double reach = max_distance + cell_;
+  // The cells the loop below visits (each segment's dilated bounding box), bounded like the grid:
+  // a few long diagonal segments could otherwise cost a time quadratic in the extent.
+  double visits = 0;
+  for (const Segment& s : m1)
+    visits += (std::floor((std::abs(s.b.x() - s.a.x()) + 2 * reach) / cell_) + 2) *
+              (std::floor((std::abs(s.b.y() - s.a.y()) + 2 * reach) / cell_) + 2);
+  checkCells(visits, 1, "segment index: the cells its segments' bounding boxes cover");
   for (std::uint32_t i = 0; i < m1.size(); ++i) {
     const Segment& s = m1[i];
     const long cx0 = static_cast<long>((std::min(s.a.x(), s.b.x()) - reach - x0_) / cell_);

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 
 namespace selfloc {
 
@@ -119,6 +120,7 @@ void PointMap::Grid::build(const std::vector<Vec2>& p, double cell_size) {
   double x1 = p[0].x(), y1 = p[0].y();
   x0 = x1, y0 = y1;
   for (const Vec2& q : p) x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+  checkCells(std::floor((x1 - x0) / cell) + 1, std::floor((y1 - y0) / cell) + 1, "point map: the look-up grid");
   nx = static_cast<long>((x1 - x0) / cell) + 1;
   ny = static_cast<long>((y1 - y0) / cell) + 1;
   start.assign(static_cast<std::size_t>(nx * ny + 1), 0);
@@ -283,6 +285,7 @@ std::vector<PoseCandidate> searchScanOnMap(const PointMap& map, const ScanPoints
   const double span_x = (x1 - x0) / o.resolution + 1, span_y = (y1 - y0) / o.resolution + 1;
   if (!(span_x * span_y <= static_cast<double>(o.max_cells)))
     throw InvalidArgument("pose search: the map spans more than max_cells grid cells");
+  checkCells(span_x, span_y, "pose search: the point map's likelihood grid");
   const long nx = static_cast<long>(span_x), ny = static_cast<long>(span_y);
   std::vector<float> L(static_cast<std::size_t>(nx * ny), 0.0f);
   const long reach = static_cast<long>(std::ceil(margin / o.resolution));

@@ -97,7 +97,13 @@ config::Configuration configuration(const Args& a) {
   c.matcher.threads = c.threads;
   c.localizer.threads = c.threads;
   c.integrate.threads = c.threads;
+  setMaxCells(static_cast<std::size_t>(c.max_cells));
   return c;
+}
+
+// --json FILE, checked before the computation rather than after it.
+void checkJsonTarget(const Args& a) {
+  if (const auto path = a.maybe("json")) checkOutputFile(*path, "--json");
 }
 
 // The resolved configuration beside a report: FILE.json -> FILE.config.yaml.
@@ -209,6 +215,7 @@ const CommandSpec kPairsSpec{
     "and < 3 deg. Times include the segment extraction of both scans, not the parsing."};
 
 int runPairsCommand(const Args& a) {
+  checkJsonTarget(a);
   const auto log = readLog(a, a.positional(0));
   const config::Configuration cfg = configuration(a);
   PairsOptions o;
@@ -228,6 +235,9 @@ int runPairsCommand(const Args& a) {
     progress->update(done);
   });
   progress.reset();
+  if (r.outcomes.empty())
+    throw InvalidArgument(log.path + ": no P1 pair to score (no scan has a later one at least --spacing " +
+                          a.get("spacing") + " m away by the reference poses, within the gap limit)");
   std::cout << pairsTable(r);
   if (const auto path = a.maybe("json")) {
     writeFileAtomically(*path, pairsJson(r));
@@ -270,6 +280,7 @@ std::vector<Segment> readMapSegments(const std::string& path, const VectorizeOpt
 }
 
 int runLocalize(const Args& a) {
+  checkJsonTarget(a);
   const config::Configuration cfg = configuration(a);
   const auto t_map = std::chrono::steady_clock::now();
   std::vector<Segment> map = readMapSegments(a.positional(0), cfg.vectorize);
@@ -371,6 +382,7 @@ const CommandSpec kRelocalizeSpec{
     "query's scans; building the map is reported apart."};
 
 int runRelocalizeCommand(const Args& a) {
+  checkJsonTarget(a);
   const auto log = readLog(a, a.positional(0));
   const config::Configuration cfg = configuration(a);
   RelocalizeOptions o;
@@ -439,6 +451,7 @@ const CommandSpec kEvaluateSpec{
     "translation and rotation error of the relative motions between poses --spacing apart."};
 
 int runEvaluate(const Args& a) {
+  checkJsonTarget(a);
   const double spacing = a.getDouble("spacing");
   if (!(spacing > 0)) throw InvalidArgument("--spacing must be > 0");
   const Trajectory estimate = readTum(a.positional(0));
@@ -484,10 +497,20 @@ const CommandSpec kIntegrateSpec{
     "no match holds keeps the prior and counts as a fallback. Loops are proposed near the estimate\n"
     "and by relocalization, verified on the points, and closed in a pose graph (Ceres). When the log\n"
     "carries reference poses, report.json holds ATE\n"
-    "and RPE(1 m) against them (P3). Every output is written to a temporary name and renamed."};
+    "and RPE(1 m) against them (P3). The whole set is written into a temporary folder beside DIR and\n"
+    "swapped in, so a kill leaves DIR wholly old or wholly new; DIR must be new or hold only these outputs."};
 
 int runIntegrate(const Args& a) {
+  const std::vector<std::string> names(kIntegrationFiles.begin(), kIntegrationFiles.end());
+  checkOutputFolder(a.get("out"), names, "--out");
   const auto log = readLog(a, a.positional(0));
+  std::size_t valid_rays = 0;
+  for (const laser::LogScan& s : log.scans)
+    for (std::size_t k = 0; k < s.scan.ranges.size(); ++k) valid_rays += s.scan.valid(k);
+  if (valid_rays == 0)
+    throw InvalidArgument(log.path + ": no valid ray in " + std::to_string(log.scans.size()) +
+                          " scans (every range outside (" + std::to_string(log.scans.front().scan.range_min) + ", " +
+                          std::to_string(log.scans.front().scan.range_max) + ") m): nothing to integrate");
   config::Configuration cfg = configuration(a);
   if (a.flag("no-odometry")) cfg.integrate.use_odometry = false;
   if (a.flag("no-loop-closure")) cfg.integrate.loop_closure = false;
@@ -502,8 +525,8 @@ int runIntegrate(const Args& a) {
   // Corrected Radish logs and selfloc's simulated logs carry the reference pose on every FLASER line.
   IntegrationReport report = reportOf(log, r, o.use_odometry && r.odometry_intervals > 0, true);
   report.loop_closure = o.loop_closure;
-  const std::string png = writeIntegrationOutputs(log, r, report, a.get("out"), cfg.segment_map, cfg.vote_grid);
-  writeFileAtomically(a.get("out") + "/config.yaml", config::configurationYaml(cfg));
+  const std::string png = writeIntegrationOutputs(log, r, report, a.get("out"), cfg.segment_map, cfg.vote_grid,
+                                                  {{"config.yaml", config::configurationYaml(cfg)}});
   std::printf("integrated %zu scans in %.2f s (%.0f scans/s), %zu fallback(s), odometry %s, ",
               report.scans, report.seconds, report.seconds > 0 ? report.scans / report.seconds : 0.0,
               report.fallbacks, report.odometry ? "used" : "not used");

@@ -141,6 +141,7 @@ class Writer {
 // The top level of the file, walked by both.
 template <class V> void topLevel(V& v, Configuration& c) {
   v.field("threads", c.threads, "worker threads of every engine object (0: all cores); --threads overrides");
+  v.field("max_cells", c.max_cells, "the most cells of any grid or index (a memory bound: 4 to 13 bytes a cell)");
   v.section("extraction", c.extraction);
   v.section("matcher", c.matcher);
   v.section("localizer", c.localizer);
@@ -169,7 +170,9 @@ Configuration parseConfiguration(const std::string& text, const std::string& nam
   Reader r(root, name, "");
   topLevel(r, base);
   r.finish();
-  if (base.threads < 0) throw ParseError(name, 0, "'threads' must be >= 0");
+  if (base.threads < 0 || base.threads > 4096) throw ParseError(name, 0, "'threads' must be in [0, 4096]");
+  if (base.max_cells < 1 || base.max_cells > (1L << 31))
+    throw ParseError(name, 0, "'max_cells' must be in [1, 2^31], got " + std::to_string(base.max_cells));
   try {
     base.extraction.validate();
     base.matcher.validate();

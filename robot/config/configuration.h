@@ -6,6 +6,7 @@
 // report (configurationYaml).
 #include <string>
 
+#include "engine/grid/cell_limit.h"
 #include "engine/grid/vectorize.h"
 #include "engine/grid/vote_grid.h"
 #include "engine/localization/voting_localizer.h"
@@ -20,6 +21,7 @@ struct Configuration {
   // Worker threads of every engine object a command makes (0: all cores). The one thread setting:
   // --threads overrides it, and the commands hand it to each matcher, localizer and pose graph.
   int threads = 0;
+  long max_cells = static_cast<long>(kDefaultMaxCells);  // every grid and index (engine/grid/cell_limit.h)
   laser::SegmentExtractionOptions extraction;  // scans -> segments (paper section 4)
   MatcherOptions matcher;                      // match, pairs (section 4)
   LocalizerOptions localizer;                  // localize, relocalize (section 2.4)

@@ -1,5 +1,6 @@
 # selfloc configuration: metres and radians; a key ending in _deg is in degrees.
 threads: 0  # worker threads of every engine object (0: all cores); --threads overrides
+max_cells: 134217728  # the most cells of any grid or index (a memory bound: 4 to 13 bytes a cell)
 extraction:
   split_distance: 0.05  # m: split-and-merge splits where a point is further from the line
   split_distance_per_metre: 0.005  # m per m of range added to that

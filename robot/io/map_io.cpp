@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "engine/error.h"
+#include "engine/grid/cell_limit.h"
 #include "robot/io/atomic_file.h"
 
 namespace selfloc {
@@ -265,6 +266,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The range of a map_server map's resolution and of its coordinates (origin and far corner).
+constexpr double kMinResolution_m = 1e-6, kMaxResolution_m = 1e6, kMaxCoordinate_m = 1e8;
+
 // The YAML of a map_server map is a flat mapping of scalars and one sequence (origin). This reads
 // exactly that subset of YAML: "key: value" lines whose values are plain, single- or double-quoted, or
 // flow sequences "[a, b, c]"; block sequences ("key:" then indented "- a" lines); '#' comments; "---"
@@ -493,6 +497,9 @@ class PgmReader {
       fail("width and height must be positive, got " + std::to_string(width_) + " x " + std::to_string(height_));
     if (static_cast<double>(width_) * static_cast<double>(height_) > static_cast<double>(VoteGrid::kMaxCells))
       fail(std::to_string(width_) + " x " + std::to_string(height_) + " pixels is more than 2^28 cells");
+    if (static_cast<double>(width_) * static_cast<double>(height_) > static_cast<double>(maxCells()))
+      fail(std::to_string(width_) + " x " + std::to_string(height_) + " pixels is more than max_cells = " +
+           std::to_string(maxCells()));
     if (maxval_ < 1 || maxval_ > 65535) fail("maxval " + std::to_string(maxval_) + " is outside 1 .. 65535");
     // One whitespace character ends the header of a binary PGM; the raster follows.
     if (binary_ && !isWhite(get())) fail("no whitespace after maxval");
@@ -621,6 +628,11 @@ OccupancyGrid readMapServer(const std::string& yaml_path) {
   OccupancyGrid grid;
   grid.resolution = yamlNumber(y, "resolution");
   if (grid.resolution <= 0.0) y.fail("resolution", number(grid.resolution) + " is not a positive number of metres");
+  // Beyond these the cell coordinates lose their precision or the grid its meaning (a 1e12 m cell, a
+  // map 1e300 m away): an error here rather than a hang or an empty map further on.
+  if (!(grid.resolution >= kMinResolution_m && grid.resolution <= kMaxResolution_m))
+    y.fail("resolution", number(grid.resolution) + " m is out of range [" + number(kMinResolution_m) + ", " +
+                             number(kMaxResolution_m) + "] m");
   const YamlValue& origin = y.require("origin");
   if (!origin.is_sequence || origin.items.size() != 3) y.fail("origin", "expected [x, y, yaw]");
   double o[3];
@@ -630,6 +642,9 @@ OccupancyGrid readMapServer(const std::string& yaml_path) {
   // A yaw rotates the whole grid about its origin; OccupancyGrid cells are axis-aligned.
   if (std::abs(o[2]) > 1e-9)
     y.fail("origin", "yaw " + number(o[2]) + " is not supported: only maps aligned with the world axes (yaw 0) are read");
+  if (!(std::abs(o[0]) <= kMaxCoordinate_m && std::abs(o[1]) <= kMaxCoordinate_m))
+    y.fail("origin", "[" + number(o[0]) + ", " + number(o[1]) + "] is out of range (|x|, |y| <= " +
+                         number(kMaxCoordinate_m) + " m)");
   grid.origin = {o[0], o[1]};
 
   const std::string negate_text = y.scalar("negate");
@@ -665,6 +680,13 @@ OccupancyGrid readMapServer(const std::string& yaml_path) {
     const double p = static_cast<double>(negate ? v : r.maxval() - v) / r.maxval();
     state_of[v] = p > occupied_thresh ? CellState::Obstacle : p < free_thresh ? CellState::Free : CellState::Unknown;
   }
+  const double far_x = o[0] + static_cast<double>(r.width()) * grid.resolution;
+  const double far_y = o[1] + static_cast<double>(r.height()) * grid.resolution;
+  if (!(std::abs(far_x) <= kMaxCoordinate_m && std::abs(far_y) <= kMaxCoordinate_m))
+    y.fail("resolution", number(grid.resolution) + " m with the origin and the image's " + std::to_string(r.width()) +
+                             " x " + std::to_string(r.height()) + " pixels puts the map's far corner at [" +
+                             number(far_x) + ", " + number(far_y) + "], out of range (|x|, |y| <= " +
+                             number(kMaxCoordinate_m) + " m)");
   grid.width = r.width();
   grid.height = r.height();
   grid.cells.resize(static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height));

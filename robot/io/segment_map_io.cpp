@@ -12,6 +12,7 @@
 
 #include "engine/error.h"
 #include "robot/io/atomic_file.h"
+#include "robot/io/line_reader.h"
 
 namespace selfloc {
 namespace {
@@ -98,19 +99,11 @@ std::vector<Segment> readSegmentMap(const std::string& path) {
   errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open segment map " + path + ": " + std::strerror(errno != 0 ? errno : ENOENT));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw IoError("cannot read segment map " + path + ": " + std::strerror(errno));
-  const std::string s = text.str();
-  if (s.empty()) throw ParseError(path, 0, "empty file (expected the header '" + std::string(kSegmentMapHeader) + "')");
-
   std::vector<Segment> out;
-  std::size_t number = 0;
-  for (std::size_t pos = 0; pos < s.size();) {
-    const std::size_t eol = std::min(s.find('\n', pos), s.size());
-    const std::string_view line(s.data() + pos, eol - pos);
-    pos = eol + 1;
-    ++number;
+  BoundedLineReader lines(in, path);
+  for (std::string text; lines.next(text);) {
+    const std::string_view line(text);
+    const std::size_t number = lines.lineNumber();
     if (const std::size_t bad = findControlByte(line); bad != std::string_view::npos) {
       char code[8];
       std::snprintf(code, sizeof code, "0x%02x", static_cast<unsigned>(static_cast<unsigned char>(line[bad])));
@@ -151,6 +144,9 @@ std::vector<Segment> readSegmentMap(const std::string& path) {
       throw ParseError(path, number, "zero-length segment (a = b): a segment map needs a direction on every line");
     out.push_back({Vec2(v[0], v[1]), Vec2(v[2], v[3])});
   }
+  if (in.bad()) throw IoError("cannot read segment map " + path + ": " + std::strerror(errno));
+  if (!lines.anyByte())
+    throw ParseError(path, 0, "empty file (expected the header '" + std::string(kSegmentMapHeader) + "')");
   if (out.empty()) throw ParseError(path, 0, "no segments (an empty segment map)");
   return out;
 }

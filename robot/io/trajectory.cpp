@@ -14,6 +14,7 @@
 
 #include "engine/error.h"
 #include "robot/io/atomic_file.h"
+#include "robot/io/line_reader.h"
 #include "robot/io/json_writer.h"
 
 namespace selfloc {
@@ -96,7 +97,9 @@ Trajectory readTum(const std::string& path) {
   Trajectory out;
   std::size_t previous_line = 0;
   std::string line;
-  for (std::size_t number = 1; std::getline(in, line); ++number) {
+  BoundedLineReader lines(in, path);
+  while (lines.next(line)) {
+    const std::size_t number = lines.lineNumber();
     const std::vector<std::string> f = splitBlanks(line);
     if (f.empty() || f[0][0] == '#') continue;
     if (f.size() != 8)
@@ -107,6 +110,10 @@ Trajectory readTum(const std::string& path) {
         throw ParseError(path, number, std::string("field ") + kFieldNames[k] + " '" + f[k] + "' is not a number");
       if (!std::isfinite(v[k]))
         throw ParseError(path, number, std::string("field ") + kFieldNames[k] + " '" + f[k] + "' is not finite");
+      // A position beyond this squares to infinity in the ATE (or loses its centimetres): refused here.
+      if (k >= 1 && k <= 3 && !(std::abs(v[k]) <= 1e8))
+        throw ParseError(path, number, std::string("field ") + kFieldNames[k] + " '" + f[k] +
+                                           "' is out of range (|" + kFieldNames[k] + "| <= 1e8 m)");
     }
     const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
     const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);

@@ -85,12 +85,15 @@ std::string reportJson(const IntegrationReport& r) {
 
 std::string writeIntegrationOutputs(const laser::CarmenLog& log, const IntegrationResult& result,
                                     const IntegrationReport& report, const std::string& dir,
-                                    const SegmentMergeOptions& merge, const VoteGridOptions& grid_options) {
+                                    const SegmentMergeOptions& merge, const VoteGridOptions& grid_options,
+                                    const std::vector<std::pair<std::string, std::string>>& extra_files) {
   merge.validate();  // before any file is written
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw IoError("cannot create " + dir + ": " + ec.message());
-  const std::filesystem::path d(dir);
+  for (const auto& [name, content] : extra_files)
+    if (std::find(kIntegrationFiles.begin(), kIntegrationFiles.end(), name) == kIntegrationFiles.end())
+      throw InvalidArgument("writeIntegrationOutputs: '" + name + "' is not one of the output set's names");
+  // The whole set goes into a temporary folder beside `dir`, swapped in at the end.
+  OutputFolder folder(dir, std::vector<std::string>(kIntegrationFiles.begin(), kIntegrationFiles.end()));
+  const std::filesystem::path d(folder.path(""));
 
   const std::vector<double> stamps = scanStamps(log);
   Trajectory traj;
@@ -99,8 +102,8 @@ std::string writeIntegrationOutputs(const laser::CarmenLog& log, const Integrati
 
   const VoteGrid grid = buildVoteGrid(result.maps, result.poses, grid_options);
   writeMapServer(grid, (d / "map.yaml").string(), "map.pgm");
-  const std::string png = (d / "map.png").string();
-  writeMapPng(grid, result.poses, png);
+  writeMapPng(grid, result.poses, (d / "map.png").string());
+  const std::string png = (std::filesystem::path(dir) / "map.png").string();
 
   const std::vector<Segment> raw = worldSegments(result.maps, result.poses);
   const auto t0 = std::chrono::steady_clock::now();
@@ -121,10 +124,7 @@ std::string writeIntegrationOutputs(const laser::CarmenLog& log, const Integrati
                                 std::to_string(result.poses.size()) + " scans of " + report.dataset +
                                 ", at the estimated poses\n" + options;
     writeSegmentMap(segments_txt, map.segments, comment);
-  } else {
-    // No map to write; a segments.txt left by an earlier run would pass for this run's.
-    std::filesystem::remove(segments_txt, ec);
-  }
+  }  // else no segments.txt: the new set replaces the folder whole, so none of an earlier run remains
 
   // The merged map, not every scan's segments: one line per wall reads better and keeps the file
   // small.
@@ -148,6 +148,8 @@ std::string writeIntegrationOutputs(const laser::CarmenLog& log, const Integrati
   writeFileAtomically((d / "segments.svg").string(), svg.str(20.0));
 
   writeFileAtomically((d / "report.json").string(), reportJson(full));
+  for (const auto& [name, content] : extra_files) writeFileAtomically((d / name).string(), content);
+  folder.commit();
   return png;
 }
 

@@ -4,6 +4,7 @@
 // every scan's segments at its estimated pose, merged where they overlap, engine/mapping/segment_map.h, in the
 // format of robot/io/segment_map_io.h), segments.svg (those merged segments and the trajectory, with the
 // raw and merged counts) and report.json. Each file is written to a temporary name and renamed.
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,12 +53,20 @@ IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult&
                            bool odometry, bool has_reference);
 std::string reportJson(const IntegrationReport& report);
 
+// The names of integrate's output set (config.yaml comes in through extra_files).
+inline constexpr std::array<const char*, 8> kIntegrationFiles{
+    "trajectory.tum", "map.yaml", "map.pgm", "map.png", "segments.txt", "segments.svg", "report.json", "config.yaml"};
+
 // Writes every output into `dir` (created if missing); returns the path of map.png. report.json is
 // `report` with the segment map's fields filled in. When the merged map is empty (no scan has a
-// segment, or `merge.min_support` dropped them all) segments.txt is not written, and one left by an
-// earlier run is removed. Throws InvalidArgument for bad `merge` options before writing anything.
+// segment, or `merge.min_support` dropped them all) segments.txt is not written (none of an earlier
+// run remains). Throws InvalidArgument for bad `merge` options before writing anything.
+// The whole set is written into a temporary folder beside `dir` and swapped in (OutputFolder,
+// robot/io/atomic_file.h): a kill at any point leaves `dir` wholly old or wholly new, and `dir` must be
+// new or hold only these names. `extra_files` (name, content) join the set (e.g. config.yaml).
 std::string writeIntegrationOutputs(const laser::CarmenLog& log, const IntegrationResult& result,
                                     const IntegrationReport& report, const std::string& dir,
-                                    const SegmentMergeOptions& merge = {}, const VoteGridOptions& grid = {});
+                                    const SegmentMergeOptions& merge = {}, const VoteGridOptions& grid = {},
+                                    const std::vector<std::pair<std::string, std::string>>& extra_files = {});
 
 }  // namespace selfloc

@@ -22,6 +22,7 @@
 #include <span>
 #include <string_view>
 #include <system_error>
+#include <vector>
 
 #include "engine/error.h"
 
@@ -37,12 +38,50 @@ constexpr std::size_t kOdomNumeric = 7;
 // ---------------------------------------------------------------------------------------------------
 // Line source
 
+// True when bytes that are not another gzip member follow the last member of the gzip file `path`.
+// gzread stops silently at such bytes, so a log with junk appended (or two files glued together)
+// would read as if it ended there: inflate the raw file once more, member by member, to tell.
+bool gzipHasTrailingJunk(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return false;
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 16) != Z_OK) {
+    std::fclose(f);
+    return false;
+  }
+  std::vector<unsigned char> in(1u << 16), out(1u << 16);
+  bool junk = false, ended = false;
+  for (;;) {
+    if (zs.avail_in == 0) {
+      const std::size_t got = std::fread(in.data(), 1, in.size(), f);
+      if (got == 0) break;
+      zs.next_in = in.data();
+      zs.avail_in = static_cast<uInt>(got);
+    }
+    if (ended) {  // more bytes after a member: they must be a gzip member too
+      inflateReset(&zs);
+      ended = false;
+    }
+    zs.next_out = out.data();
+    zs.avail_out = static_cast<uInt>(out.size());
+    const int ret = inflate(&zs, Z_NO_FLUSH);
+    if (ret == Z_STREAM_END) ended = true;
+    else if (ret != Z_OK && ret != Z_BUF_ERROR) {
+      junk = true;
+      break;
+    }
+  }
+  inflateEnd(&zs);
+  std::fclose(f);
+  return junk;
+}
+
 // Reads a plain or gzip file line by line. Lines are returned without '\n'; they stay valid until the
 // next call. zlib's errors are turned into IoError (the OS failed) or ParseError (the gzip stream is
 // corrupt or truncated), so a damaged file is reported rather than silently cut short.
 class LineReader {
  public:
-  explicit LineReader(const std::string& path) : path_(path) {
+  LineReader(const std::string& path, std::size_t max_line) : path_(path), max_line_(max_line) {
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec)) throw IoError("cannot read CARMEN log " + path + ": is a directory");
     file_ = gzopen(path.c_str(), "rb");
@@ -61,12 +100,14 @@ class LineReader {
       const char* base = buffer_.data();
       if (const void* nl = std::memchr(base + search_from_, '\n', end_ - search_from_)) {
         const std::size_t pos = static_cast<const char*>(nl) - base;
+        if (pos - begin_ > max_line_) tooLong();
         line = std::string_view(base + begin_, pos - begin_);
         begin_ = search_from_ = pos + 1;
         ++line_;
         return true;
       }
       search_from_ = end_;
+      if (end_ - begin_ > max_line_) tooLong();
       if (eof_) {
         if (begin_ == end_) return false;
         line = std::string_view(base + begin_, end_ - begin_);  // last line without a newline
@@ -101,8 +142,15 @@ class LineReader {
       int errnum = Z_OK;
       gzerror(file_, &errnum);
       if (errnum != Z_OK) throwStreamError();
+      if (gzdirect(file_) == 0 && gzipHasTrailingJunk(path_))
+        throw ParseError(path_, 0, "trailing data after the end of the gzip stream (not a gzip member)");
     }
     end_ += static_cast<std::size_t>(got);
+  }
+
+  [[noreturn]] void tooLong() {
+    throw ParseError(path_, line_ + 1,
+                     "line longer than max_line_bytes = " + std::to_string(max_line_) + " bytes (no newline within it)");
   }
 
   [[noreturn]] void throwStreamError() {
@@ -116,6 +164,7 @@ class LineReader {
   }
 
   std::string path_;
+  std::size_t max_line_;
   gzFile file_ = nullptr;
   std::string buffer_;
   std::size_t begin_ = 0;        // start of the current (unfinished) line
@@ -201,6 +250,7 @@ std::string formatNumber(double v) {
 struct LineContext {
   const std::string& path;
   std::size_t line;
+  std::size_t max_rays = std::numeric_limits<std::size_t>::max();
 };
 
 [[noreturn]] void fail(const LineContext& ctx, const std::string& message) {
@@ -263,6 +313,8 @@ LogScan parseFlaser(const LineContext& ctx, std::span<const std::string_view> fi
   std::size_t n = 0;
   if (!parseCount(fields[1], n)) fail(ctx, "ray count n is not a non-negative integer: " + quoted(fields[1]));
   if (n < 2) fail(ctx, "ray count n = " + std::to_string(n) + ": a 180 degree fan needs at least 2 rays");
+  if (n > ctx.max_rays)
+    fail(ctx, "ray count n = " + std::to_string(n) + " is more than max_rays = " + std::to_string(ctx.max_rays));
   const auto rest = fields.subspan(2);
   // Nothing is sized by n before the layout check, so a corrupt huge n costs nothing.
   const std::size_t numeric = parseLeadingNumbers(rest, values);
@@ -364,6 +416,9 @@ void parseLine(const LineContext& ctx, std::string_view line, CarmenLog& log, Pa
 }
 
 void checkReadOptions(const ReadOptions& o) {
+  if (o.max_line_bytes < 64 || o.max_rays < 2)
+    throw InvalidArgument("ReadOptions::max_line_bytes must be >= 64 and max_rays >= 2, got " +
+                          std::to_string(o.max_line_bytes) + " and " + std::to_string(o.max_rays));
   if (!(std::isfinite(o.range_min) && o.range_min >= 0.0)) {
     throw InvalidArgument("ReadOptions::range_min must be finite and >= 0, got " + formatNumber(o.range_min));
   }
@@ -551,14 +606,14 @@ void syncFile(const std::string& tmp) {
 
 CarmenLog readCarmenLog(const std::string& path, const ReadOptions& options) {
   checkReadOptions(options);
-  LineReader reader(path);
+  LineReader reader(path, options.max_line_bytes);
   CarmenLog log;
   log.path = path;
   ParseScratch scratch;
   bool any_text = false;
   std::string_view line;
   while (reader.next(line)) {
-    const LineContext ctx{path, reader.lineNumber()};
+    const LineContext ctx{path, reader.lineNumber(), options.max_rays};
     if (!any_text && !isBlank(line)) any_text = true;
     try {
       parseLine(ctx, line, log, scratch);

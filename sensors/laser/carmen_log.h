@@ -47,6 +47,11 @@ struct ReadOptions {
   double range_min = 0.05;
   double range_max = 40.0;
   double max_range_fraction = 0.99;
+  // Input bounds, far above real logs (a SICK scan line is about 3 kB, 181 to 1081 rays): a longer
+  // line (or a stream with no newline) is a ParseError as soon as the bound is passed, a FLASER line
+  // with more rays a ParseError for that line (skipped with skip_bad_lines).
+  std::size_t max_line_bytes = std::size_t{1} << 20;
+  std::size_t max_rays = 10000;
 };
 
 // Reads a CARMEN log. Malformed input raises ParseError naming file and line: a truncated line, a ray

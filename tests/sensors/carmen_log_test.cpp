@@ -312,8 +312,10 @@ TEST_F(CarmenLogTest, ReadsLinesLongerThanAnyBuffer) {
   std::vector<std::string> ranges(100000, "12.345");
   ranges[99999] = "7.5";
   const std::string text = "# x\n" + flaser(ranges) + "\n" + flaser4() + "\n";
+  ReadOptions o;
+  o.max_rays = 100000;  // above the default bound (10000), which carmen_log_bounds_test covers
   for (const std::string& p : {writeText("long.log", text), writeGzip("long.log.gz", text)}) {
-    const CarmenLog log = readCarmenLog(p);
+    const CarmenLog log = readCarmenLog(p, o);
     ASSERT_EQ(log.scans.size(), 2u);
     ASSERT_EQ(log.scans[0].scan.size(), 100000u);
     EXPECT_DOUBLE_EQ(log.scans[0].scan.ranges[99999], 7.5);
@@ -365,7 +367,8 @@ TEST_F(CarmenLogTest, RayCountNotAnInteger) {
 }
 
 TEST_F(CarmenLogTest, HugeRayCountIsTruncatedNotACrash) {
-  expectParseError(writeText("a.log", "FLASER 18446744073709551615 1 2 3 0 0 0 0 0 0 1\n"), 1, "truncated FLASER line");
+  // Refused by the max_rays bound before the layout is looked at.
+  expectParseError(writeText("a.log", "FLASER 18446744073709551615 1 2 3 0 0 0 0 0 0 1\n"), 1, "max_rays = 10000");
   expectParseError(writeText("b.log", "FLASER 18446744073709551614 1 2 3 0 0 0 0 0 0 1 h 1\n"), 1, "");
 }
 
