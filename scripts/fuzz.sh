@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 BUILD=${1:-build-clang}
 SECONDS_EACH=${FUZZ_SECONDS:-25}
 status=0
-for name in carmen map_server segment_map tum configuration; do
+for name in ${FUZZ_TARGETS:-carmen map_server segment_map tum configuration floorcam_files image omni_files service_frame}; do
   mkdir -p "$BUILD/fuzz-corpus/$name" "$BUILD/fuzz-artifacts"
   echo "== fuzz $name for ${SECONDS_EACH}s"
   # rss_limit 2 GB: the cell cap bounds every grid well below it; timeout 10 s flags a hang.

@@ -19,6 +19,12 @@
 #include "robot/io/map_io.h"
 #include "robot/io/segment_map_io.h"
 #include "robot/io/trajectory.h"
+#include "robot/service/frame_convert.h"
+#include "sensors/floorcam/calibration_io.h"
+#include "sensors/floorcam/floor_analysis.h"
+#include "sensors/floorcam/image_io.h"
+#include "sensors/omni/drive_dir.h"
+#include "sensors/omni/mirror_model.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 
@@ -98,6 +104,65 @@ inline void fuzzConfiguration(const std::uint8_t* data, std::size_t size) {
   expectOnlySelflocErrors([&] {
     const config::Configuration c = config::parseConfiguration(text, "fuzz.yaml");
     config::parseConfiguration(config::configurationYaml(c), "written.yaml");
+  });
+}
+
+// The floor camera's text inputs (CAMERA.md section 1): CALIB.yaml, then POSES.txt, split at the
+// first NUL byte; a calibration that reads must write and read back.
+inline void fuzzFloorcamFiles(const std::uint8_t* data, std::size_t size) {
+  const std::string in(reinterpret_cast<const char*>(data), size);
+  const std::size_t cut = in.find('\0');
+  expectOnlySelflocErrors([&] {
+    const vision::FloorCalibration c = floorcam::parseCalibrationYaml(in.substr(0, cut), "calib.yaml");
+    floorcam::parseCalibrationYaml(floorcam::formatCalibrationYaml(c), "written.yaml");
+  });
+  if (cut != std::string::npos)
+    expectOnlySelflocErrors([&] { floorcam::parsePosesText(in.substr(cut + 1), "poses.txt"); });
+}
+
+// A camera frame (PNG, JPEG or anything OpenCV decodes) through the floor analysis. Frames larger
+// than four VGA images are decoded but not analyzed: the analysis is linear in the pixels and the
+// harness's per-input timeout is about the reader.
+inline void fuzzImage(const std::uint8_t* data, std::size_t size) {
+  expectOnlySelflocErrors([&] {
+    const cv::Mat bgr = floorcam::decodeColorImage(std::string(reinterpret_cast<const char*>(data), size), "frame.png");
+    if (bgr.total() > 4u * 640u * 480u) return;
+    static floorcam::FloorAnalyzer analyzer;
+    analyzer.analyze(bgr);
+  });
+}
+
+// The omni camera's inputs (CAMERA.md section 2): MIRROR.yaml, then the drive directory's
+// odometry, landmarks and initial pose, split at NUL bytes.
+inline void fuzzOmniFiles(const std::uint8_t* data, std::size_t size) {
+  const std::string in(reinterpret_cast<const char*>(data), size);
+  std::string part[4];
+  for (std::size_t k = 0, from = 0; k < 4 && from <= in.size(); ++k) {
+    const std::size_t cut = k == 3 ? std::string::npos : in.find('\0', from);
+    part[k] = in.substr(from, cut == std::string::npos ? std::string::npos : cut - from);
+    if (cut == std::string::npos) break;
+    from = cut + 1;
+  }
+  expectOnlySelflocErrors([&] {
+    const omni::OmniSensor s = omni::parseMirrorYaml(part[0], "mirror.yaml");
+    omni::floorBands(s);
+    omni::rimImageRadius(s);
+    omni::parseMirrorYaml(omni::formatMirrorYaml(s), "written.yaml");
+  });
+  expectOnlySelflocErrors([&] { omni::parseOdometry(part[1], "odometry.txt"); });
+  expectOnlySelflocErrors([&] { omni::parseLandmarks(part[2], "landmarks.txt"); });
+  expectOnlySelflocErrors([&] { omni::parseInitialPose(part[3], "initial_pose.txt"); });
+}
+
+// A service message as the server receives it: the wire bytes of a Frame, converted and checked as
+// a session frame, and the scan's partial map.
+inline void fuzzServiceFrame(const std::uint8_t* data, std::size_t size) {
+  v1::Frame frame;
+  if (!frame.ParseFromArray(data, static_cast<int>(size))) return;  // gRPC refuses it before us
+  const service::MapName map{"fuzz", "fuzz.yaml"};
+  expectOnlySelflocErrors([&] {
+    const service::SessionFrame f = service::fromProto(frame, map, 10000);
+    laser::extractPartialMap(f.scan);
   });
 }
 

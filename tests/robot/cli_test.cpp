@@ -417,7 +417,7 @@ TEST_F(Cli, SkipBadLinesSucceedsAndWarnsWithTheCount) {
 
   // One bad line among good ones: the count is 1.
   const std::string q = write("onebad.log", goodLog(3) + "FLASER 11 2.0 2.0\n" + goodLog(3));
-  const Result one = run("pairs " + quote(q) + " --skip-bad-lines");
+  const Result one = run("segments " + quote(q) + " 5 --skip-bad-lines");
   EXPECT_EQ(one.exit_code, 0) << one.err;
   EXPECT_NE(one.err.find("skipped 1 malformed line(s) of " + q), std::string::npos) << one.err;
 }

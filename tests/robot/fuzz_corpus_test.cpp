@@ -34,6 +34,10 @@ TEST(FuzzCorpus, MapServer) { EXPECT_GE(feedCorpus("map_server", fuzz::fuzzMapSe
 TEST(FuzzCorpus, SegmentMap) { EXPECT_GE(feedCorpus("segment_map", fuzz::fuzzSegmentMap), 1u); }
 TEST(FuzzCorpus, Tum) { EXPECT_GE(feedCorpus("tum", fuzz::fuzzTum), 1u); }
 TEST(FuzzCorpus, Configuration) { EXPECT_GE(feedCorpus("configuration", fuzz::fuzzConfiguration), 3u); }
+TEST(FuzzCorpus, FloorcamFiles) { EXPECT_GE(feedCorpus("floorcam_files", fuzz::fuzzFloorcamFiles), 1u); }
+TEST(FuzzCorpus, Image) { EXPECT_GE(feedCorpus("image", fuzz::fuzzImage), 2u); }
+TEST(FuzzCorpus, OmniFiles) { EXPECT_GE(feedCorpus("omni_files", fuzz::fuzzOmniFiles), 2u); }
+TEST(FuzzCorpus, ServiceFrame) { EXPECT_GE(feedCorpus("service_frame", fuzz::fuzzServiceFrame), 1u); }
 
 // The seeds are valid inputs: the harnesses must reach past the readers (a seed that no longer
 // parses would leave the fuzzer mutating error paths only).
@@ -53,6 +57,38 @@ TEST(FuzzCorpus, SeedsParse) {
     EXPECT_GT(g.width * g.height, 0) << f;
   }
   EXPECT_EQ(config::parseConfiguration("threads: 2\n", "t.yaml").threads, 2);
+  const auto parts = [&](const char* file) {
+    std::ifstream in(c / file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::vector<std::string> out(1);
+    for (char ch : bytes) {
+      if (ch == '\0') out.emplace_back();
+      else out.back().push_back(ch);
+    }
+    return out;
+  };
+  const auto calib = parts("floorcam_files/calib_and_poses.txt");
+  ASSERT_EQ(calib.size(), 2u);
+  EXPECT_EQ(floorcam::parseCalibrationYaml(calib[0], "calib").image_width, 768);
+  EXPECT_GE(floorcam::parsePosesText(calib[1], "poses").size(), 3u);
+  for (const char* f : {"omni_files/cone_drive.txt", "omni_files/multipart_drive.txt"}) {
+    const auto drive = parts(f);
+    ASSERT_EQ(drive.size(), 4u) << f;
+    omni::parseMirrorYaml(drive[0], f);
+    EXPECT_GE(omni::parseOdometry(drive[1], f).size(), 2u) << f;
+    EXPECT_GE(omni::parseLandmarks(drive[2], f).size(), 2u) << f;
+    omni::parseInitialPose(drive[3], f);
+  }
+  for (const char* f : {"image/frame_128x96.png", "image/frame_128x96.jpg", "image/grey_96x72.png"}) {
+    std::ifstream in(c / f, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_GE(floorcam::decodeColorImage(bytes, f).cols, 96) << f;
+  }
+  v1::Frame frame;
+  std::ifstream in(c / "service_frame/scan181.bin", std::ios::binary);
+  const std::string wire((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_TRUE(frame.ParseFromString(wire));
+  EXPECT_EQ(service::fromProto(frame, {"m", "m.yaml"}, 10000).scan.ranges.size(), 181u);
 }
 
 }  // namespace

@@ -19,12 +19,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Every file of a folder by name, with its bytes.
+// Every file of a folder by name, with its bytes; report.json without its times (the merge's time
+// differs from run to run).
 std::map<std::string, std::string> contents(const fs::path& dir) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::directory_iterator(dir)) {
     std::ifstream in(e.path(), std::ios::binary);
-    out[e.path().filename().string()].assign(std::istreambuf_iterator<char>(in), {});
+    std::string& bytes = out[e.path().filename().string()];
+    if (e.path().filename() != "report.json") {
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+      continue;
+    }
+    for (std::string line; std::getline(in, line);)
+      if (line.find("seconds\"") == std::string::npos && line.find("scans_per_s") == std::string::npos)
+        bytes += line + "\n";
   }
   return out;
 }
@@ -44,6 +52,11 @@ void writeSet(const std::string& dir, double shift, const std::string& tag) {
     PartialMap map;
     map.segments.push_back({{-1, -1}, {3, -1}});
     map.segments.push_back({{3, 1}, {-1, 1}});
+    // What the sensor saw free, so that the vote grid (map.pgm, map.png, map.yaml's origin) moves
+    // with the shift too.
+    map.free_space.angle_min = -1.5;
+    map.free_space.angle_increment = 0.1;
+    map.free_space.range.assign(31, 1.5f);
     result.maps.push_back(map);
   }
   const IntegrationReport report = reportOf(log, result, false, false);
@@ -56,13 +69,15 @@ TEST_F(OutputFolderTest, KilledAtEveryStepLeavesTheOldOrTheNewSet) {
   // fork() without re-running the test: the child writes into this test's folder (writing the set
   // starts no thread, so the fork is safe).
   GTEST_FLAG_SET(death_test_style, "fast");
-  writeSet(path("old"), 0.0, "old");
-  writeSet(path("new"), 0.5, "new");
-  const auto old_set = contents(path("old")), new_set = contents(path("new"));
+  // Both sets written where the runs write (report.json names its folder).
+  const std::string out = path("runs/out");
+  writeSet(out, 0.77, "new");
+  const auto new_set = contents(out);
+  writeSet(out, 0.0, "old");
+  const auto old_set = contents(out);
   ASSERT_EQ(old_set.size(), 8u);  // the seven outputs and config.yaml
   for (const auto& [name, bytes] : old_set) EXPECT_NE(bytes, new_set.at(name)) << name;
 
-  const std::string out = path("runs/out");
   int killed = 0, finished_new = 0;
   for (int n = 1; n <= 20; ++n) {
     fs::remove_all(out);
@@ -71,7 +86,7 @@ TEST_F(OutputFolderTest, KilledAtEveryStepLeavesTheOldOrTheNewSet) {
     EXPECT_EXIT(
         {
           ::setenv("SELFLOC_TEST_FAIL_AT", std::to_string(n).c_str(), 1);
-          writeSet(out, 0.5, "new");
+          writeSet(out, 0.77, "new");
           std::_Exit(0);
         },
         [](int status) { return WIFEXITED(status) && (WEXITSTATUS(status) == 86 || WEXITSTATUS(status) == 0); }, "");
@@ -85,7 +100,7 @@ TEST_F(OutputFolderTest, KilledAtEveryStepLeavesTheOldOrTheNewSet) {
   EXPECT_GE(killed, 8);        // each of the eight file writes at least
   EXPECT_GE(finished_new, 2);  // after the swap (and past the last fail point)
   // The killed runs left temporaries beside the folder; the next run removes them.
-  writeSet(out, 0.5, "new");
+  writeSet(out, 0.77, "new");
   std::size_t entries = 0;
   for (const auto& e : fs::directory_iterator(path("runs"))) {
     ++entries;

@@ -36,7 +36,7 @@ std::vector<CalibrationView> exactViews(const sim::FloorCameraModel& cam, const 
 }
 
 TEST(FloorcamCalibration, ExactVerticesGiveTheExactCalibration) {
-  for (const std::string name : sim::floorCameraPresetNames()) {
+  for (const std::string& name : sim::floorCameraPresetNames()) {
     const sim::FloorCameraModel cam = sim::floorCameraPreset(name);
     const sim::CalibrationSequence seq = sim::makeCalibrationSequence(cam);
     const CalibrationResult r = calibrateFloorCamera(exactViews(cam, seq.square, seq.robot_poses_world), cam.width,
@@ -67,7 +67,7 @@ TEST(FloorcamCalibration, LargeTurnsRelabelTheVertices) {
 TEST(FloorcamCalibration, RenderedSequencesMeetTheAcceptanceOnThreeCameras) {
   // Rendered with 2 x 2 supersampling (the detector sees anti-aliased edges, blur and noise); three
   // cameras of different heights, tilts and focal lengths (380, 560, 900 px).
-  for (const std::string name : sim::floorCameraPresetNames()) {
+  for (const std::string& name : sim::floorCameraPresetNames()) {
     const sim::FloorCameraModel cam = sim::floorCameraPreset(name);
     sim::CalibrationSequenceSpec spec;
     spec.max_views = 6;

@@ -39,7 +39,7 @@ vision::FloorCalibration calibrationOf(const Eigen::Matrix3d& G, int w, int h) {
 }
 
 TEST(FloorcamHomography, ExactCorrespondencesGiveTheExactMap) {
-  for (const std::string name : sim::floorCameraPresetNames()) {
+  for (const std::string& name : sim::floorCameraPresetNames()) {
     const Eigen::Matrix3d G = sim::robotFloorHomography(sim::floorCameraPreset(name));
     const Eigen::Matrix3d Gn = G / G(2, 2);
     // The calibration's case: the 4 vertices of a 21 cm square; and 30 scattered floor points.
@@ -77,7 +77,7 @@ TEST(FloorcamHomography, NoWorseThanOpenCvOnNoisyFloorCorrespondences) {
   std::normal_distribution<double> noise(0.0, 0.5);
   double ours = 0, theirs = 0;
   int trials = 0;
-  for (const std::string name : sim::floorCameraPresetNames()) {
+  for (const std::string& name : sim::floorCameraPresetNames()) {
     const sim::FloorCameraModel cam = sim::floorCameraPreset(name);
     const Eigen::Matrix3d G = sim::robotFloorHomography(cam);
     const vision::FloorCalibration truth = calibrationOf(G, cam.width, cam.height);

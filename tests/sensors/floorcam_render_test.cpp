@@ -66,7 +66,7 @@ TEST(FloorcamRender, TrueMaskAgreesWithTheGeometry) {
 }
 
 TEST(FloorcamRender, TheSquareIsWhereTheTrueCalibrationPutsIt) {
-  for (const std::string name : floorCameraPresetNames()) {
+  for (const std::string& name : floorCameraPresetNames()) {
     const FloorCameraModel cam = floorCameraPreset(name);
     const CalibrationSequence seq = makeCalibrationSequence(cam);
     FloorScene scene;

@@ -173,7 +173,9 @@ TEST(OmniMirrorModel, FloorMapAndItsInverseInvertEachOther) {
         EXPECT_NEAR(*back, rho, 1e-6);
         // And the other way round, from a distance.
         const auto r2 = floorImageRadius(s, 0.999 * *D + 0.001 * b.floor_min_m);
-        if (r2) EXPECT_NEAR(*floorDistance(s, *r2), 0.999 * *D + 0.001 * b.floor_min_m, 1e-9 * (1 + *D));
+        if (r2) {
+          EXPECT_NEAR(*floorDistance(s, *r2), 0.999 * *D + 0.001 * b.floor_min_m, 1e-9 * (1 + *D));
+        }
       }
     }
   }
