@@ -64,7 +64,8 @@ PlanResult GridPlanner::plan(const Vec2& start, const Vec2& goal) const {
                                  static_cast<long>(std::floor((p.y() - origin_.y()) / res_))};
   };
   const auto [sx, sy] = cellOf(start);
-  const auto [gx, gy] = cellOf(goal);
+  const std::pair<long, long> goal_cell = cellOf(goal);
+  const long gx = goal_cell.first, gy = goal_cell.second;  // plain variables: lambdas capture them (C++17 bindings cannot be)
   const std::size_t W = static_cast<std::size_t>(width_);
   const std::uint32_t s = static_cast<std::uint32_t>(static_cast<std::size_t>(sy) * W + static_cast<std::size_t>(sx));
   const std::uint32_t t = static_cast<std::uint32_t>(static_cast<std::size_t>(gy) * W + static_cast<std::size_t>(gx));

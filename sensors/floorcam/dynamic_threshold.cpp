@@ -122,8 +122,10 @@ void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, co
       const float x = static_cast<float>(u) * xs - 1.0f;
       const float l_ref = a0 + x * (a1 + x * a2);
       const float dh0 = std::abs(hp[u] - h_ref), dh = std::min(dh0, 360.0f - dh0);
-      const bool ok = (f >= min_fx) & (std::abs(lp[u] - l_ref) <= l_st + l_dy * f) &
-                      (std::abs(sp[u] - s_ref) <= s_st + s_dy * f) & ((sp[u] < min_sat) | (dh <= h_st + h_dy * f));
+      // Bitwise on 0/1 integers rather than && and ||: no branch per pixel, so the loop vectorizes.
+      const unsigned ok = unsigned{f >= min_fx} & unsigned{std::abs(lp[u] - l_ref) <= l_st + l_dy * f} &
+                          unsigned{std::abs(sp[u] - s_ref) <= s_st + s_dy * f} &
+                          (unsigned{sp[u] < min_sat} | unsigned{dh <= h_st + h_dy * f});
       out[u] = ok ? 255 : 0;
     }
   }

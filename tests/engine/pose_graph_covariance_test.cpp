@@ -9,7 +9,6 @@
 namespace selfloc {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 TEST(PoseGraphCovariance, ExactMeasurementsRecoverTheTruth) {
   const std::vector<Pose2> truth = testing::squareLoop();
