@@ -31,6 +31,7 @@ add_library(selfloc_robot
   protocols/integrate_log.cpp
   protocols/integration_outputs.cpp
   protocols/pairs_protocol.cpp
+  protocols/relations.cpp
   protocols/relocalize_protocol.cpp
 )
 add_library(selfloc::robot ALIAS selfloc_robot)

@@ -1,5 +1,7 @@
 // The `selfloc` command: one subcommand per job (see `selfloc --help`).
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <cstdio>
 #include <memory>
 #include <cstdint>
@@ -8,6 +10,8 @@
 #include <limits>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "engine/error.h"
 #include "engine/matching/matcher.h"
@@ -21,6 +25,7 @@
 #include "robot/io/map_io.h"
 #include "robot/protocols/pairs_protocol.h"
 #include "robot/cli/progress.h"
+#include "robot/protocols/relations.h"
 #include "robot/protocols/relocalize_protocol.h"
 #include "robot/io/segment_map_io.h"
 #include "engine/grid/occupancy_grid.h"
@@ -438,44 +443,143 @@ int runSimulate(const Args& a) {
 }
 
 // ---- evaluate ----
-const CommandSpec kEvaluateSpec{
-    "evaluate", "TRAJ.tum LOG",
-    "Scores a TUM trajectory against a log's reference poses: ATE and RPE of protocol P3.",
-    {"TRAJ.tum", "LOG"},
-    {{"spacing", "METRES", "RPE: distance between the reference positions of the two poses", "1.0"},
-     {"json", "FILE", "also write the figures as JSON", ""},
-     kSkipBad},
+// Two forms: `TRAJ.tum LOG` (P3: ATE and RPE against the log's reference poses) and, with --relations,
+// `TRAJ.tum [LOG]` (P3b: the verified relations, and P3 too when LOG is given). cli::Args counts the
+// positionals exactly, so the one-positional form has its own spec; both list the same options.
+const std::vector<cli::OptionSpec> kEvaluateOptions{
+    {"spacing", "METRES", "RPE: distance between the reference positions of the two poses", "1.0"},
+    {"relations", "FILE", "also score against verified relations (P3b; ../shared/datasets/relations/*.relations)", ""},
+    {"scanmap", "FILE", "with --relations: TRAJ is of a corrected log, put on the raw clock by this scan map", ""},
+    {"json", "FILE", "also write the figures as JSON", ""},
+    kSkipBad};
+const std::string kEvaluateDetails =
     "Poses are associated by stamp (nearest within 1 ms). The log's stamps are its FLASER ipc\n"
     "timestamps, or the scan indices when those are not strictly increasing (the rule of the\n"
     "trajectories selfloc writes). ATE: RMSE of the positions after the best rigid SE(2) alignment. RPE: mean\n"
-    "translation and rotation error of the relative motions between poses --spacing apart."};
+    "translation and rotation error of the relative motions between poses --spacing apart.\n"
+    "Relations (P3b): a relation (t1, t2, D) is used when TRAJ has a pose within 20 us of t1 and of t2\n"
+    "(raw ipc stamps); otherwise it is skipped and counted, never bridged. With Delta = P(t1)^-1 P(t2):\n"
+    "translational error |t(Delta) - t(D)| (the benchmark's), |t(Delta D^-1)| (Cartographer's) and\n"
+    "rotational |wrap(theta(Delta) - theta(D))|; mean and sample standard deviation of each.";
+const CommandSpec kEvaluateSpec{
+    "evaluate", "TRAJ.tum LOG | TRAJ.tum [LOG] --relations FILE [--scanmap FILE]",
+    "Scores a TUM trajectory against a log's reference poses (ATE and RPE of protocol P3) or against\n"
+    "verified relations (protocol P3b).",
+    {"TRAJ.tum", "LOG"}, kEvaluateOptions, kEvaluateDetails};
+const CommandSpec kEvaluateRelationsSpec{kEvaluateSpec.name, kEvaluateSpec.usage, kEvaluateSpec.summary,
+                                         {"TRAJ.tum"}, kEvaluateOptions, kEvaluateDetails};
 
-int runEvaluate(const Args& a) {
+nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+int runEvaluate(const Args& a, bool with_log) {
   checkJsonTarget(a);
   const double spacing = a.getDouble("spacing");
   if (!(spacing > 0)) throw InvalidArgument("--spacing must be > 0");
+  const auto relations_path = a.maybe("relations"), scanmap_path = a.maybe("scanmap");
+  if (scanmap_path && !relations_path) throw InvalidArgument("--scanmap needs --relations");
   const Trajectory estimate = readTum(a.positional(0));
-  const auto log = readLog(a, a.positional(1));
-  const AlignedErrors e = evaluateTrajectory(estimate, referenceTrajectory(log), spacing);
-  std::printf("poses       %zu of %zu associated with the %zu reference poses of %s\n", e.poses, estimate.size(),
-              log.scans.size(), log.path.c_str());
-  std::printf("ATE RMSE    %.4f m (alignment x=%.4f m  y=%.4f m  theta=%.3f deg)\n", e.ate_rmse_m, e.alignment.x,
-              e.alignment.y, radToDeg(e.alignment.theta));
-  if (e.rpe_pairs > 0)
-    std::printf("RPE (%g m)   %.4f m  %.3f deg  (mean over %zu pairs)\n", spacing, e.rpe_trans_m, e.rpe_rot_deg,
-                e.rpe_pairs);
-  else
-    std::printf("RPE (%g m)   n/a (no two associated poses are %g m apart)\n", spacing, spacing);
+  std::optional<laser::CarmenLog> log;
+  std::optional<AlignedErrors> e;
+  if (with_log) {
+    log = readLog(a, a.positional(1));
+    e = evaluateTrajectory(estimate, referenceTrajectory(*log), spacing);
+    std::printf("poses       %zu of %zu associated with the %zu reference poses of %s\n", e->poses, estimate.size(),
+                log->scans.size(), log->path.c_str());
+    std::printf("ATE RMSE    %.4f m (alignment x=%.4f m  y=%.4f m  theta=%.3f deg)\n", e->ate_rmse_m, e->alignment.x,
+                e->alignment.y, radToDeg(e->alignment.theta));
+    if (e->rpe_pairs > 0)
+      std::printf("RPE (%g m)   %.4f m  %.3f deg  (mean over %zu pairs)\n", spacing, e->rpe_trans_m, e->rpe_rot_deg,
+                  e->rpe_pairs);
+    else
+      std::printf("RPE (%g m)   n/a (no two associated poses are %g m apart)\n", spacing, spacing);
+  }
+  std::optional<RelationReport> rel;
+  std::optional<RawClockTrajectory> raw;
+  if (relations_path) {
+    const std::vector<Relation> relations = readRelations(*relations_path);
+    if (scanmap_path) {
+      raw = toRawClock(estimate, readScanMap(*scanmap_path));
+      std::printf("scan map    %zu of %zu poses put on the raw clock by %s (stamps read as %s)\n",
+                  raw->trajectory.size(), estimate.size(), scanmap_path->c_str(),
+                  raw->by_index ? "scan indices" : "corrected-log stamps");
+    }
+    rel = evaluateRelations(raw ? raw->trajectory : estimate, relations);
+    std::printf("relations   %zu of %zu used (%zu skipped: %zu stamps without a pose within 20 us) from %s\n",
+                rel->used, rel->relations, rel->skipped, rel->missing_stamps, relations_path->c_str());
+    if (rel->used > 0) {
+      std::printf("trans       %.4f +- %.4f m  |t(Delta) - t(D)| (benchmark)\n", rel->trans_m.mean, rel->trans_m.std);
+      std::printf("trans carto %.4f +- %.4f m  |t(Delta D^-1)| (Cartographer)\n", rel->trans_cartographer_m.mean,
+                  rel->trans_cartographer_m.std);
+      std::printf("rot         %.3f +- %.3f deg\n", rel->rot_deg.mean, rel->rot_deg.std);
+    }
+  }
   if (const auto path = a.maybe("json")) {
-    JsonWriter w;
-    w.beginObject().field("protocol", "P3 evaluate").field("trajectory", a.positional(0)).field("log", log.path);
-    w.field("spacing_m", spacing).field("estimate_poses", estimate.size());
-    writeErrorFields(w, e);
-    w.endObject();
-    writeFileAtomically(*path, w.str());
+    if (!rel) {
+      // The P3 JSON as it always was.
+      JsonWriter w;
+      w.beginObject().field("protocol", "P3 evaluate").field("trajectory", a.positional(0)).field("log", log->path);
+      w.field("spacing_m", spacing).field("estimate_poses", estimate.size());
+      writeErrorFields(w, *e);
+      w.endObject();
+      writeFileAtomically(*path, w.str());
+    } else {
+      nlohmann::ordered_json j;
+      j["protocol"] = with_log ? "P3 evaluate + P3b relations" : "P3b relations";
+      j["trajectory"] = a.positional(0);
+      j["estimate_poses"] = estimate.size();
+      if (with_log) {
+        j["log"] = log->path;
+        j["spacing_m"] = spacing;
+        j["poses"] = e->poses;
+        j["ate_rmse_m"] = numberOrNull(e->ate_rmse_m);
+        j["rpe_trans_m"] = numberOrNull(e->rpe_trans_m);
+        j["rpe_rot_deg"] = numberOrNull(e->rpe_rot_deg);
+        j["rpe_pairs"] = e->rpe_pairs;
+      }
+      j["relations_file"] = *relations_path;
+      if (raw) {
+        j["scanmap"] = *scanmap_path;
+        j["scanmap_poses"] = raw->trajectory.size();
+        j["scanmap_unmapped"] = raw->unmapped;
+      }
+      j["relations"] = rel->relations;
+      j["used"] = rel->used;
+      j["skipped"] = rel->skipped;
+      j["missing_stamps"] = rel->missing_stamps;
+      const auto moments = [&](const char* key, const Moments& m, const char* unit) {
+        j[std::string(key) + "_mean_" + unit] = numberOrNull(m.mean);
+        j[std::string(key) + "_std_" + unit] = numberOrNull(m.std);
+      };
+      moments("trans", rel->trans_m, "m");
+      moments("trans_cartographer", rel->trans_cartographer_m, "m");
+      moments("rot", rel->rot_deg, "deg");
+      moments("trans_sq", rel->trans_sq_m2, "m2");
+      moments("trans_cartographer_sq", rel->trans_cartographer_sq_m2, "m2");
+      moments("rot_sq", rel->rot_sq_deg2, "deg2");
+      j["trans_max_m"] = numberOrNull(rel->trans_max_m);
+      j["rot_max_deg"] = numberOrNull(rel->rot_max_deg);
+      writeFileAtomically(*path, j.dump(2) + "\n");
+    }
     std::printf("wrote %s\n", path->c_str());
   }
   return 0;
+}
+
+// `selfloc evaluate ...` (argv[0] is "evaluate"): the one-positional form when it parses and has
+// --relations, else the two-positional form (whose errors and help are P3's as before).
+int runEvaluateCommand(int argc, char** argv) {
+  std::optional<Args> one;
+  try {
+    one.emplace(kEvaluateRelationsSpec, argc, argv, 1);
+  } catch (const InvalidArgument&) {
+  }
+  if (one && !one->help() && one->maybe("relations")) return runEvaluate(*one, false);
+  const Args a(kEvaluateSpec, argc, argv, 1);
+  if (a.help()) {
+    std::fputs(cli::helpText(kEvaluateSpec).c_str(), stdout);
+    return 0;
+  }
+  return runEvaluate(a, true);
 }
 
 // ---- integrate ----
@@ -570,12 +674,12 @@ const Command kCommands[] = {
     {&kRelocalizeSpec, runRelocalizeCommand},
     {&kSimulateSpec, runSimulate},
     {&kIntegrateSpec, runIntegrate},
-    {&kEvaluateSpec, runEvaluate},
     {&kConfigSpec, runConfig},
 };
 
 // Groups of subcommands that parse their own arguments (robot/cli/NAME_command.cpp), one line each.
 const cli::CommandGroup kGroups[] = {
+    {"evaluate", "scores a TUM trajectory: ATE and RPE against a log (P3), verified relations (P3b)", runEvaluateCommand},
     {"plan", "plans a path on a map; `plan explore` explores a simulated plan; `plan bench`", cli::runPlanCommand},
     {"coop", "cooperative localization of n robots: distributed Kalman update over DDS (section 5)", runCoopCommand},
     {"bench", "benchmarks: moments (the moment image), plan (visibility graph against grid A*)",
