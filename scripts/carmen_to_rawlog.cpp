@@ -9,7 +9,9 @@
 //  - the fan is BENCHMARK.md's: n odd a_k = -pi/2 + k pi/(n-1); n even a_k = -pi/2 + k pi/n (a span
 //    of pi (n-1)/n, centred by a yaw of the sensor pose of -pi/(2n));
 //  - ranges are valid when 0.05 < r < min(40, 0.99 * the log's largest range);
-//  - each observation has its FLASER ipc stamp;
+//  - each observation has its FLASER ipc stamp, or, when those are not strictly increasing (csail's
+//    all print 1.13486e+09, orebro's are 0), its scan index in seconds: icp-slam's pose extrapolation
+//    divides by the time between odometry readings and fails on equal stamps;
 //  - PARAM robot_frontlaser_offset puts the laser at (d, 0) on the robot.
 // Also writes OUT.stamps: one line per scan, its index and ipc stamp (%.6f), to name icp-slam's poses.
 // Build: g++ -O2 -std=c++17 carmen_to_rawlog.cpp $(pkg-config --cflags --libs mrpt-obs) -o carmen_to_rawlog
@@ -124,6 +126,11 @@ int main(int argc, char** argv) {
   }
   for (std::size_t k = 1; k < n; ++k) measured += got[k];
 
+  bool increasing = true;
+  for (std::size_t k = 1; k < n; ++k) increasing = increasing && scans[k].stamp > scans[k - 1].stamp;
+  if (!increasing)
+    for (std::size_t k = 0; k < n; ++k) scans[k].stamp = static_cast<double>(k);
+
   const double max_valid = std::min(40.0, 0.99 * largest);
   mrpt::io::CFileGZOutputStream file(argv[1]);
   auto arch = mrpt::serialization::archiveFrom(file);
@@ -162,7 +169,8 @@ int main(int argc, char** argv) {
     std::fprintf(stamps, "%zu %.6f\n", k, sc.stamp);
   }
   std::fclose(stamps);
-  std::fprintf(stderr, "carmen_to_rawlog: %zu scans, %zu of %zu intervals with odometry (%zu resets skipped) -> %s\n",
-               n, measured, n > 0 ? n - 1 : 0, resets, argv[1]);
+  std::fprintf(stderr,
+               "carmen_to_rawlog: %zu scans, %zu of %zu intervals with odometry (%zu resets skipped), stamps: %s -> %s\n",
+               n, measured, n > 0 ? n - 1 : 0, resets, increasing ? "ipc" : "scan indices", argv[1]);
   return 0;
 }
