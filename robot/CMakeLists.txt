@@ -4,7 +4,10 @@
 add_library(selfloc_robot
   cli/cli_args.cpp
   cli/progress.cpp
+  cli/bench_command.cpp
+  cli/bench_limits.cpp
   cli/bench_moments_command.cpp
+  cli/bench_scaling.cpp
   cli/coop_command.cpp
   cli/floorcam_command.cpp
   cli/floorcam_analysis_command.cpp

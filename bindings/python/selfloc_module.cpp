@@ -11,12 +11,17 @@
 #include <string>
 #include <vector>
 
+#include "engine/cooperative/centralized_filter.h"
+#include "engine/cooperative/distributed_filter.h"
 #include "engine/error.h"
 #include "engine/grid/occupancy_grid.h"
+#include "engine/localization/voting_localizer.h"
 #include "engine/matching/matcher.h"
+#include "engine/vision/moment_image.h"
 #include "robot/config/configuration.h"
 #include "robot/protocols/integrate_log.h"
 #include "robot/protocols/integration_outputs.h"
+#include "robot/protocols/relocalize_protocol.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
 
@@ -71,12 +76,145 @@ config::Configuration configurationOf(const py::kwargs& kwargs, const char* sect
   return c;
 }
 
+// An N x 4 array (ax, ay, bx, by) as segments, and back.
+std::vector<Segment> segmentsOf(const py::object& o, const char* what) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(o);
+  if (!a || a.ndim() != 2 || a.shape(1) != 4)
+    throw InvalidArgument(std::string(what) + " must be an N x 4 array of segments (ax, ay, bx, by)");
+  std::vector<Segment> out;
+  const auto r = a.unchecked<2>();
+  for (py::ssize_t k = 0; k < r.shape(0); ++k) {
+    const Segment s{Vec2(r(k, 0), r(k, 1)), Vec2(r(k, 2), r(k, 3))};
+    if (!s.a.allFinite() || !s.b.allFinite())
+      throw InvalidArgument(std::string(what) + ": segment " + std::to_string(k) + " has a non-finite end");
+    out.push_back(s);
+  }
+  return out;
+}
+
+py::array_t<double> segmentsArray(const std::vector<Segment>& segments) {
+  py::array_t<double> a({static_cast<py::ssize_t>(segments.size()), py::ssize_t{4}});
+  auto w = a.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    const Segment& s = segments[k];
+    w(k, 0) = s.a.x(), w(k, 1) = s.a.y(), w(k, 2) = s.b.x(), w(k, 3) = s.b.y();
+  }
+  return a;
+}
+
+// A partial map from Python: a scan (segments and free space, extracted as the keyword arguments say)
+// or an N x 4 array of segments.
+PartialMap partialOf(const py::object& o, const py::kwargs& kwargs) {
+  PartialMap partial;
+  if (py::isinstance<laser::LaserScan>(o) || py::hasattr(o, "ranges")) {
+    partial = laser::extractPartialMap(scanOf(o), configurationOf(kwargs, "extraction").extraction);
+  } else {
+    if (kwargs.size() > 0) throw InvalidArgument("extraction options apply to a scan, not to segments");
+    partial.segments = segmentsOf(o, "partial");
+  }
+  if (partial.segments.empty()) throw InvalidArgument("partial: the partial map has no segment");
+  return partial;
+}
+
+py::dict localizationDict(const LocalizationResult& r) {
+  py::dict d;
+  d["found"] = r.found;
+  d["pose"] = py::make_tuple(r.pose.x, r.pose.y, r.pose.theta);
+  d["score"] = r.score;
+  d["runner_up"] = py::make_tuple(r.runner_up.x, r.runner_up.y, r.runner_up.theta);
+  d["runner_up_score"] = r.runner_up_score;
+  d["confidence"] = r.confidence;
+  d["partial_corners"] = r.partial_corners;
+  d["hypotheses"] = r.hypotheses;
+  d["maxima"] = r.maxima;
+  return d;
+}
+
+coop::PoseVec poseVecOf(const py::object& o, const char* what) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(o);
+  if (!a || a.size() != 3) throw InvalidArgument(std::string(what) + " must be (x, y, theta)");
+  return coop::PoseVec(a.data()[0], a.data()[1], a.data()[2]);
+}
+
+coop::Mat3 mat3Of(const py::object& o, const char* what) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(o);
+  if (!a || a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) throw InvalidArgument(std::string(what) + " must be a 3 x 3 array");
+  coop::Mat3 m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = a.data()[r * 3 + c];
+  return m;
+}
+
+py::array_t<double> matrixArray(const Eigen::MatrixXd& m) {
+  py::array_t<double> a({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
+  auto w = a.mutable_unchecked<2>();
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) w(r, c) = m(r, c);
+  return a;
+}
+
+// Initial poses (N x 3) and covariances (N x 3 x 3) of a fleet.
+void fleetOf(const py::object& poses, const py::object& covariances, std::vector<coop::PoseVec>& p,
+             std::vector<coop::Mat3>& c) {
+  const auto P = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(poses);
+  const auto C = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(covariances);
+  if (!P || P.ndim() != 2 || P.shape(1) != 3) throw InvalidArgument("poses must be an N x 3 array (x, y, theta)");
+  if (!C || C.ndim() != 3 || C.shape(0) != P.shape(0) || C.shape(1) != 3 || C.shape(2) != 3)
+    throw InvalidArgument("covariances must be an N x 3 x 3 array, one per pose");
+  for (py::ssize_t k = 0; k < P.shape(0); ++k) {
+    p.emplace_back(P.data()[3 * k], P.data()[3 * k + 1], P.data()[3 * k + 2]);
+    coop::Mat3 m;
+    for (int r = 0; r < 3; ++r)
+      for (int q = 0; q < 3; ++q) m(r, q) = C.data()[9 * k + 3 * r + q];
+    c.push_back(m);
+  }
+}
+
+// The measurement of a Python call: kind and its arguments, as in engine/cooperative/measurements.h.
+coop::Measurement measurementOf(const std::string& kind, const py::kwargs& kw) {
+  auto num = [&](const char* k) {
+    if (!kw.contains(k)) throw InvalidArgument(kind + " measurement: missing " + k);
+    return kw[k].cast<double>();
+  };
+  auto idx = [&](const char* k) {
+    if (!kw.contains(k)) throw InvalidArgument(kind + " measurement: missing " + k);
+    return kw[k].cast<int>();
+  };
+  if (kind == "relative_pose") {
+    const coop::PoseVec t = poseVecOf(kw["T_ij"], "T_ij");
+    return coop::relativePose(idx("i"), idx("j"), Pose2(t.x(), t.y(), t.z()), mat3Of(kw["covariance"], "covariance"));
+  }
+  if (kind == "bearing") return coop::bearing(idx("i"), idx("j"), num("bearing"), num("sigma"));
+  if (kind == "landmark") {
+    if (!kw.contains("landmark")) throw InvalidArgument("landmark measurement: missing landmark");
+    const auto l = kw["landmark"].cast<std::vector<double>>();
+    if (l.size() != 2) throw InvalidArgument("landmark measurement: landmark must be (x, y)");
+    return coop::landmarkRangeBearing(idx("i"), Vec2(l[0], l[1]), num("range"), num("bearing"), num("sigma_range"),
+                                      num("sigma_bearing"));
+  }
+  if (kind == "range") {
+    const coop::PoseVec s = kw.contains("sensor") ? poseVecOf(kw["sensor"], "sensor") : coop::PoseVec::Zero();
+    return coop::rangeToBody(idx("i"), idx("j"), num("range"), num("sigma"), Pose2(s.x(), s.y(), s.z()), num("direction"),
+                             num("body_radius"));
+  }
+  throw InvalidArgument("unknown measurement kind '" + kind + "' (relative_pose, bearing, landmark, range)");
+}
+
+coop::Odometry odometryOf(const py::object& increment, const py::object& covariance) {
+  const coop::PoseVec u = poseVecOf(increment, "increment");
+  coop::Odometry o;
+  o.increment = Pose2(u.x(), u.y(), u.z());
+  o.covariance = covariance.is_none() ? coop::Mat3::Zero() : mat3Of(covariance, "covariance");
+  return o;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(selfloc, m) {
   m.doc() =
       "selfloc: self-localization of mobile robots by map matching (Gini et al.).\n"
-      "read_log, segments, match, integrate; errors are selfloc.Error (ParseError, InvalidArgument, IoError).";
+      "read_log, segments, match, integrate, localize / Localizer, moment_image, CooperativeFleet /\n"
+      "CentralizedFilter; errors are selfloc.Error (ParseError, InvalidArgument, IoError).";
 
   static py::exception<Error> error(m, "Error");
   static py::exception<ParseError> parse_error(m, "ParseError", error.ptr());
@@ -225,4 +363,152 @@ PYBIND11_MODULE(selfloc, m) {
         "int8 array, row 0 = lowest y: 0 free, 100 obstacle, -1 unknown, as ROS OccupancyGrid), "
         "grid_origin, grid_resolution and report (report.json's keys). Keyword arguments set integrate "
         "options (use_odometry=False, loop_closure=False, threads=0, config='FILE').");
+
+  m.def("moment_image", [](py::array image, int window, int grid_step, int threads) {
+    // No forcecast: a float image would be truncated to 8 bits without a word.
+    const auto a = py::array_t<std::uint8_t, py::array::c_style>::ensure(image);
+    if (!a || (a.ndim() != 2 && a.ndim() != 3))
+      throw InvalidArgument("moment image: the image must be an H x W or H x W x C array of 8-bit values");
+    const int channels = a.ndim() == 3 ? static_cast<int>(a.shape(2)) : 1;
+    const ImageView8 view{a.data(), static_cast<int>(a.shape(1)), static_cast<int>(a.shape(0)), channels,
+                          static_cast<std::ptrdiff_t>(a.shape(1) * channels)};
+    MomentImage out;
+    {
+      py::gil_scoped_release release;
+      MomentKernel kernel({window, grid_step, threads});
+      if (grid_step == 1) kernel.dense(view, out);
+      else kernel.sparse(view, out);
+    }
+    std::vector<py::ssize_t> shape(a.shape(), a.shape() + a.ndim());
+    py::array_t<float> mean(shape), m4(shape);
+    std::memcpy(mean.mutable_data(), out.mean.data(), out.mean.size() * sizeof(float));
+    std::memcpy(m4.mutable_data(), out.moment4.data(), out.moment4.size() * sizeof(float));
+    return py::make_tuple(mean, m4);
+  }, py::arg("image"), py::arg("window") = 7, py::arg("grid_step") = 1, py::arg("threads") = 0,
+        "The moment image of eq. 9 (paper section 2.2): for an H x W (x C) uint8 array, the window mean and "
+        "4th central moment of every pixel and channel, as two float32 arrays of the same shape. grid_step "
+        "> 1: the sparse kernel (exact on every grid_step-th row and column, bilinear in between). Windows "
+        "are clipped at the border.");
+
+  py::class_<VotingLocalizer>(m, "Localizer",
+                              "A complete map ready for prior-free localization by hypothesis voting (paper "
+                              "section 2.4). Building it (corners, grids) is the long part; localize() reuses it.")
+      .def(py::init([](const py::object& map_segments, const py::kwargs& kwargs) {
+             const config::Configuration c = configurationOf(kwargs, "localizer");
+             std::vector<Segment> map = segmentsOf(map_segments, "map_segments");
+             if (map.empty()) throw InvalidArgument("map_segments: the map has no segment");
+             py::gil_scoped_release release;
+             return std::make_unique<VotingLocalizer>(std::move(map), c.localizer);
+           }),
+           py::arg("map_segments"),
+           "map_segments: N x 4 (ax, ay, bx, by), world frame. Keyword arguments set localizer options "
+           "(threads=0, decide='likelihood', ...).")
+      .def("localize", [](const VotingLocalizer& loc, const py::object& partial_segments, const py::kwargs& kwargs) {
+             const PartialMap partial = partialOf(partial_segments, kwargs);
+             LocalizationResult r;
+             {
+               py::gil_scoped_release release;
+               r = loc.localize(partial);
+             }
+             return localizationDict(r);
+           }, py::arg("partial"),
+           "Where is the partial map in the map: `partial` is a scan (its segments and free space, extracted "
+           "with the keyword arguments' extraction options) or an N x 4 array of segments in the robot frame. "
+           "A dict with found, pose "
+           "(x, y, theta) = the robot in the map frame, score, runner_up, runner_up_score, confidence, "
+           "partial_corners, hypotheses, maxima.")
+      .def_property_readonly("map_segments", [](const VotingLocalizer& l) { return segmentsArray(l.mapSegments()); },
+                             "the map's segments as the localizer merged them (N x 4)")
+      .def_property_readonly("threads", &VotingLocalizer::threads);
+
+  m.def("localize", [](const py::object& map_segments, const py::object& partial_segments, const py::kwargs& kwargs) {
+    const config::Configuration c = configurationOf(kwargs, "localizer");
+    std::vector<Segment> map = segmentsOf(map_segments, "map_segments");
+    if (map.empty()) throw InvalidArgument("map_segments: the map has no segment");
+    const PartialMap partial = partialOf(partial_segments, {});
+    LocalizationResult r;
+    {
+      py::gil_scoped_release release;
+      r = VotingLocalizer(std::move(map), c.localizer).localize(partial);
+    }
+    return localizationDict(r);
+  }, py::arg("map_segments"), py::arg("partial"),
+        "Localizes a partial map (a scan, or N x 4 segments in the robot frame) in a complete map with no "
+        "prior (paper section 2.4): Localizer(map, **options).localize(partial) in one call; the same dict.");
+
+  m.def("complete_map", [](const laser::CarmenLog& log, const py::kwargs& kwargs) {
+    const config::Configuration c = configurationOf(kwargs, "extraction");
+    CompleteMap map;
+    {
+      py::gil_scoped_release release;
+      map = buildCompleteMap(log, c.extraction);
+    }
+    return segmentsArray(map.segments);
+  }, py::arg("log"),
+        "Protocol P2's complete map of a log: the even scans' segments at their reference poses, merged "
+        "where they overlap, as an N x 4 array (what `selfloc relocalize` localizes in).");
+
+  using coop::CentralizedFilter;
+  using coop::DistributedFleet;
+  py::class_<DistributedFleet>(m, "CooperativeFleet",
+                               "Cooperative localization of n robots in the distributed form (paper section 5, "
+                               "eqs. 22-25): each robot keeps its pose, covariance and its cross-correlations; "
+                               "all robots in this process, messages passed by value.")
+      .def(py::init([](const py::object& poses, const py::object& covariances, int threads) {
+             std::vector<coop::PoseVec> p;
+             std::vector<coop::Mat3> c;
+             fleetOf(poses, covariances, p, c);
+             coop::DistributedFilterOptions o;
+             o.threads = threads;
+             return std::make_unique<DistributedFleet>(p, c, o);
+           }),
+           py::arg("poses"), py::arg("covariances"), py::arg("threads") = 1,
+           "poses: N x 3 (x, y, theta), covariances: N x 3 x 3, independent initial estimates.")
+      .def_property_readonly("robots", &DistributedFleet::robots)
+      .def("predict", [](DistributedFleet& f, int robot, const py::object& increment, const py::object& covariance) {
+             f.predict(robot, odometryOf(increment, covariance));
+           }, py::arg("robot"), py::arg("increment"), py::arg("covariance") = py::none(),
+           "Robot k moves by the odometry increment (dx, dy, dtheta) in its own frame, with covariance Q (3 x 3).")
+      .def("update", [](DistributedFleet& f, const std::string& kind, const py::kwargs& kw) {
+             const coop::Measurement meas = measurementOf(kind, kw);
+             py::gil_scoped_release release;
+             f.update(meas);
+           }, py::arg("kind"),
+           "One measurement: update('relative_pose', i=, j=, T_ij=(x, y, theta), covariance=3x3), "
+           "update('bearing', i=, j=, bearing=, sigma=), update('landmark', i=, landmark=(x, y), range=, "
+           "bearing=, sigma_range=, sigma_bearing=), update('range', i=, j=, range=, sigma=, direction=, "
+           "body_radius=, sensor=(x, y, theta)).")
+      .def_property_readonly("poses", [](const DistributedFleet& f) {
+             Eigen::MatrixXd p(f.robots(), 3);
+             for (int k = 0; k < f.robots(); ++k) p.row(k) = f.robot(k).pose().transpose();
+             return matrixArray(p);
+           }, "N x 3 poses")
+      .def("covariance", [](const DistributedFleet& f) { return matrixArray(f.jointCovariance()); },
+           "The 3N x 3N joint covariance assembled from the robots' rows (O(n^2)).");
+
+  py::class_<CentralizedFilter>(m, "CentralizedFilter",
+                                "The centralized reference of cooperative localization (eq. 21): the joint "
+                                "state and its 3N x 3N covariance in one place.")
+      .def(py::init([](const py::object& poses, const py::object& covariances) {
+             std::vector<coop::PoseVec> p;
+             std::vector<coop::Mat3> c;
+             fleetOf(poses, covariances, p, c);
+             return std::make_unique<CentralizedFilter>(p, c);
+           }),
+           py::arg("poses"), py::arg("covariances"))
+      .def_property_readonly("robots", &CentralizedFilter::robots)
+      .def("predict", [](CentralizedFilter& f, int robot, const py::object& increment, const py::object& covariance) {
+             f.predict(robot, odometryOf(increment, covariance));
+           }, py::arg("robot"), py::arg("increment"), py::arg("covariance") = py::none())
+      .def("update", [](CentralizedFilter& f, const std::string& kind, const py::kwargs& kw) {
+             const coop::Measurement meas = measurementOf(kind, kw);
+             py::gil_scoped_release release;
+             f.update(meas);
+           }, py::arg("kind"), "The same measurements as CooperativeFleet.update.")
+      .def_property_readonly("poses", [](const CentralizedFilter& f) {
+             Eigen::MatrixXd p(f.robots(), 3);
+             for (int k = 0; k < f.robots(); ++k) p.row(k) = f.pose(k).transpose();
+             return matrixArray(p);
+           })
+      .def("covariance", [](const CentralizedFilter& f) { return matrixArray(f.covariance()); });
 }

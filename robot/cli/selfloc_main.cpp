@@ -13,7 +13,7 @@
 #include "engine/matching/matcher.h"
 #include "robot/io/atomic_file.h"
 #include "robot/cli/cli_args.h"
-#include "robot/cli/bench_moments_command.h"
+#include "robot/cli/bench_command.h"
 #include "robot/cli/command_group.h"
 #include "robot/config/configuration.h"
 #include "robot/protocols/integration_outputs.h"
@@ -578,12 +578,7 @@ const Command kCommands[] = {
 const cli::CommandGroup kGroups[] = {
     {"plan", "plans a path on a map; `plan explore` explores a simulated plan; `plan bench`", cli::runPlanCommand},
     {"coop", "cooperative localization of n robots: distributed Kalman update over DDS (section 5)", runCoopCommand},
-    {"bench", "benchmarks: moments (the moment image), plan (visibility graph against grid A*)",
-     [](int argc, char** argv) -> int {
-       if (argc >= 2 && std::strcmp(argv[1], "moments") == 0) return cli::runBenchMoments(argc - 1, argv + 1);
-       std::fprintf(stderr, "usage: selfloc bench moments [--threads N] [--json FILE] | selfloc bench plan ...\n");
-       return 2;
-     }},
+    {"bench", "benchmarks: scaling (P4 thread scaling), moments (the moment image), plan (visibility graph)", cli::runBenchCommand},
     {"floorcam", "floor camera: calibrate, compare, simulate (paper section 2)", cli::runFloorcamCommand},
     {"omni", "omnidirectional camera: edges, simulate, bench (CAMERA.md section 2)", cli::runOmniCommand},
     {"serve", "live localization service over gRPC (robot/service/selfloc.proto)", cli::runServeCommand},
