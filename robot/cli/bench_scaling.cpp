@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
@@ -209,6 +210,23 @@ Kernel evaluationKernel(const laser::CarmenLog& log, const ScalingOptions& o, in
   k.info.diagnostics.push_back({"candidates_per_pair", static_cast<double>(total) / static_cast<double>(st->m1.size())});
   k.info.diagnostics.push_back({"segment_pairs_per_candidate", static_cast<double>(tests) * per});
   k.info.diagnostics.push_back({"segment_matches_per_candidate", static_cast<double>(matches) * per});
+  // The price of one fork-join as Matcher::evaluate does it (2 chunks a thread, a reduction), with no
+  // work in it: against the time of one evaluate call, the share task granularity costs.
+  {
+    tbb::task_arena arena(max_threads);
+    const int calls = 2000;
+    const auto t0 = Clock::now();
+    for (int c = 0; c < calls; ++c)
+      arena.execute([&] {
+        const std::size_t chunks = 2 * static_cast<std::size_t>(max_threads);
+        volatile std::size_t sink = tbb::parallel_reduce(
+            tbb::blocked_range<std::size_t>(0, chunks, 1), std::size_t{0},
+            [](const tbb::blocked_range<std::size_t>& r, std::size_t acc) { return acc + r.size(); },
+            [](std::size_t a, std::size_t b) { return a + b; }, tbb::simple_partitioner());
+        (void)sink;
+      });
+    k.info.diagnostics.push_back({"fork_join_us", 1e6 * secondsSince(t0) / calls});
+  }
   k.pass = [st](int t) {
     auto& out = st->out[static_cast<std::size_t>(t)];
     out.resize(st->m1.size());
@@ -282,22 +300,34 @@ Kernel gaussianKernel(const laser::CarmenLog& log, const ScalingOptions& o, int 
   k.info.diagnostics.push_back({"hypotheses_per_query", static_cast<double>(total) / nq});
   k.info.diagnostics.push_back({"occupied_cells_per_query", static_cast<double>(occupied) / nq});
   k.info.diagnostics.push_back({"bands_per_query", static_cast<double>((g.height + 15) / 16)});
-  // The serial part of sumGaussians, replayed (the fastest of reps + 1 runs): zeroing the two arrays
-  // and adding the weights per cell, which run on one thread whatever the arena.
+  // The serial part of sumGaussians, replayed (the fastest of reps + 1 runs): zeroing the surface and
+  // the per-cell weights (two arrays of the grid's size) and adding the weights per cell in hypothesis
+  // order (the cells themselves are found in parallel), which run on one thread whatever the arena.
   {
-    double serial = 1e300;
+    std::vector<std::vector<long>> cells_of(st->hypotheses.size());
+    for (std::size_t q = 0; q < st->hypotheses.size(); ++q)
+      for (const Hypothesis& x : st->hypotheses[q]) cells_of[q].push_back(g.cellOf(x.pose.translation()));
+    double zeroing = 1e300, splatting = 1e300;
     for (int r = 0; r <= o.reps; ++r) {
-      const auto t0 = Clock::now();
-      for (const auto& hyp : st->hypotheses) {
+      double z = 0, a = 0;
+      for (std::size_t q = 0; q < st->hypotheses.size(); ++q) {
+        const auto t0 = Clock::now();
         std::vector<double> surface(static_cast<std::size_t>(g.width * g.height), 0.0), splat(surface.size(), 0.0);
-        for (const Hypothesis& x : hyp)
-          if (const long c = g.cellOf(x.pose.translation()); c >= 0) splat[static_cast<std::size_t>(c)] += x.weight;
+        const auto t1 = Clock::now();
+        const auto& hyp = st->hypotheses[q];
+        for (std::size_t h = 0; h < hyp.size(); ++h)
+          if (const long c = cells_of[q][h]; c >= 0) splat[static_cast<std::size_t>(c)] += hyp[h].weight;
         volatile double sink = splat[splat.size() / 2] + surface[0];
         (void)sink;
+        z += std::chrono::duration<double>(t1 - t0).count();
+        a += secondsSince(t1);
       }
-      serial = std::min(serial, secondsSince(t0));
+      zeroing = std::min(zeroing, z);
+      splatting = std::min(splatting, a);
     }
-    k.serialSeconds = [serial] { return serial; };
+    k.info.diagnostics.push_back({"serial_zeroing_seconds", zeroing});
+    k.info.diagnostics.push_back({"serial_splat_seconds", splatting});
+    k.serialSeconds = [zeroing, splatting] { return zeroing + splatting; };
   }
   k.pass = [st](int t) {
     auto& out = st->out[static_cast<std::size_t>(t)];
@@ -478,14 +508,15 @@ std::vector<CommandScaling> timeCommands(const laser::CarmenLog& log, const Scal
   std::vector<CommandScaling> out;
   auto timed = [](const std::function<std::vector<Pose2>(int)>& f, CommandScaling& c) {
     std::vector<Pose2> r[3];
-    double s[3] = {0, 0, 0};
+    Timed s[3];
     for (int t : {1, 2}) {
-      const auto t0 = Clock::now();
+      const Stopwatch sw;
       r[t] = f(t);
-      s[t] = secondsSince(t0);
+      s[t] = sw.stop();
     }
-    c.seconds_1 = s[1], c.seconds_2 = s[2];
-    c.speedup = s[2] > 0 ? s[1] / s[2] : 0;
+    c.seconds_1 = s[1].wall, c.seconds_2 = s[2].wall;
+    c.cores_1 = s[1].cpu / s[1].wall, c.cores_2 = s[2].cpu / s[2].wall;
+    c.speedup = c.seconds_2 > 0 ? c.seconds_1 / c.seconds_2 : 0;
     c.identical = samePoses(r[1], r[2]);
   };
   {
@@ -734,6 +765,8 @@ std::string scalingJson(const ScalingReport& r) {
                   {"seconds_1_thread", c.seconds_1},
                   {"seconds_2_threads", c.seconds_2},
                   {"speedup", c.speedup},
+                  {"cores_used_1_thread", c.cores_1},
+                  {"cores_used_2_threads", c.cores_2},
                   {"identical", c.identical}});
   j["commands"] = cs;
   return j.dump(2) + "\n";

@@ -76,6 +76,7 @@ struct CommandScaling {
   std::string name, workload;
   double seconds_1 = 0, seconds_2 = 0;
   double speedup = 0;  // seconds_1 / seconds_2
+  double cores_1 = 0, cores_2 = 0;  // process CPU time / wall time of each run
   bool identical = true;  // the same estimates at both thread counts
 };
 
