@@ -227,6 +227,32 @@ Kernel evaluationKernel(const laser::CarmenLog& log, const ScalingOptions& o, in
       });
     k.info.diagnostics.push_back({"fork_join_us", 1e6 * secondsSince(t0) / calls});
   }
+  // Task granularity: each pair's candidates cut in c equal chunks (what Matcher::evaluate does with
+  // c = 2 per thread), every chunk timed alone at one thread (the fastest of reps + 1), then scheduled
+  // on 2 workers in order, each chunk to the first free one (as work stealing would at best). The sum
+  // over pairs of the chunks' times against the sum of the makespans is the speed-up at 2 threads that
+  // the chunking alone allows.
+  for (const std::size_t chunks : {std::size_t{2}, std::size_t{4}, std::size_t{8}}) {
+    double total = 0, makespan = 0;
+    for (std::size_t p = 0; p < st->m1.size(); ++p) {
+      const auto& c = st->candidates[p];
+      double worker[2] = {0, 0};
+      for (std::size_t q = 0; q < chunks; ++q) {
+        const std::span<const Candidate> part(c.data() + q * c.size() / chunks, (q + 1) * c.size() / chunks - q * c.size() / chunks);
+        double best = 1e300;
+        for (int r = 0; r <= o.reps; ++r) {
+          const auto t0 = Clock::now();
+          volatile std::size_t sink = evaluateSerial(*st->index[p], st->m2[p].segments, part, defaults.test, st->top).size();
+          (void)sink;
+          best = std::min(best, secondsSince(t0));
+        }
+        total += best;
+        *std::min_element(worker, worker + 2) += best;
+      }
+      makespan += std::max(worker[0], worker[1]);
+    }
+    k.info.diagnostics.push_back({"chunking_speedup_2_at_" + std::to_string(chunks) + "_chunks", total / makespan});
+  }
   k.pass = [st](int t) {
     auto& out = st->out[static_cast<std::size_t>(t)];
     out.resize(st->m1.size());
@@ -643,6 +669,9 @@ ScalingReport runScaling(const ScalingOptions& options, const std::function<void
       info.throughput.push_back(tp);
       info.speedup.push_back(tp / info.throughput.front());
       info.efficiency.push_back(info.speedup.back() / t);
+      const auto& reps_t = info.rep_throughput[static_cast<std::size_t>(t - 1)];
+      info.throughput_best.push_back(*std::max_element(reps_t.begin(), reps_t.end()));
+      info.speedup_best.push_back(info.throughput_best.back() / info.throughput_best.front());
       info.cores_used.push_back(medianOf(cores[static_cast<std::size_t>(t - 1)]));
       // Throughput per core actually received, against 1 thread: the kernel's own scaling, apart
       // from the CPU time other processes took.
@@ -678,12 +707,12 @@ std::string scalingTable(const ScalingReport& r) {
     std::snprintf(line, sizeof line, "  %7d  %10.2f  %11.2f\n", r.limits.threads[i], r.limits.triad_gbps[i], r.limits.fma_gflops[i]);
     s += line;
   }
-  s += "kernel        threads      throughput          unit  speed-up  efficiency  cores got  per-core eff.  of bandwidth  of FMA peak\n";
+  s += "kernel        threads      throughput          unit  speed-up  efficiency  best-rep speed-up  cores got  per-core eff.  of bandwidth  of FMA peak\n";
   for (const auto& k : r.kernels) {
     for (std::size_t i = 0; i < k.threads.size(); ++i) {
-      std::snprintf(line, sizeof line, "%-12s  %7d  %14.4g  %12s  %7.2fx  %9.0f%%  %9.2f  %12.0f%%  %11.1f%%  %10.1f%%\n",
+      std::snprintf(line, sizeof line, "%-12s  %7d  %14.4g  %12s  %7.2fx  %9.0f%%  %16.2fx  %9.2f  %12.0f%%  %11.1f%%  %10.1f%%\n",
                     i == 0 ? k.name.c_str() : "", k.threads[i], k.throughput[i], k.unit.c_str(), k.speedup[i],
-                    100 * k.efficiency[i], k.cores_used[i], 100 * k.cpu_efficiency[i], 100 * k.bandwidth_fraction[i],
+                    100 * k.efficiency[i], k.speedup_best[i], k.cores_used[i], 100 * k.cpu_efficiency[i], 100 * k.bandwidth_fraction[i],
                     100 * k.arithmetic_fraction[i]);
       s += line;
     }
@@ -741,6 +770,8 @@ std::string scalingJson(const ScalingReport& r) {
                   {"throughput_reps", k.rep_throughput},
                   {"speedup", k.speedup},
                   {"efficiency", k.efficiency},
+                  {"throughput_best", k.throughput_best},
+                  {"speedup_best", k.speedup_best},
                   {"cores_used", k.cores_used},
                   {"cpu_efficiency", k.cpu_efficiency},
                   {"speedup_max", k.speedup_max},

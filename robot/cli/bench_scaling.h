@@ -56,6 +56,9 @@ struct KernelScaling {
   std::vector<double> throughput;               // median over the repetitions, per thread count
   std::vector<std::vector<double>> rep_throughput;  // every repetition
   std::vector<double> speedup, efficiency;      // against 1 thread
+  // The fastest repetition at each count and its speed-up: on a loaded machine the nearest to what the
+  // kernel does when it has the cores (the median is the headline).
+  std::vector<double> throughput_best, speedup_best;
   // Cores the pass got: process CPU time / wall time (median), and the throughput per core got
   // against 1 thread's: below `threads` cores the machine's load, not the kernel, held it back.
   std::vector<double> cores_used, cpu_efficiency;
