@@ -729,10 +729,11 @@ std::string scalingTable(const ScalingReport& r) {
     }
   }
   if (!r.commands.empty()) {
-    s += "command      1 thread s  2 threads s  speed-up  identical  workload\n";
+    s += "command      1 thread s  2 threads s  speed-up  cores got (1 / 2)  identical  workload\n";
     for (const auto& c : r.commands) {
-      std::snprintf(line, sizeof line, "%-11s  %10.3f  %11.3f  %7.2fx  %9s  %s\n", c.name.c_str(), c.seconds_1,
-                    c.seconds_2, c.speedup, c.identical ? "yes" : "NO", c.workload.c_str());
+      std::snprintf(line, sizeof line, "%-11s  %10.3f  %11.3f  %7.2fx  %8.2f / %-6.2f  %9s  %s\n", c.name.c_str(),
+                    c.seconds_1, c.seconds_2, c.speedup, c.cores_1, c.cores_2, c.identical ? "yes" : "NO",
+                    c.workload.c_str());
       s += line;
     }
   }
