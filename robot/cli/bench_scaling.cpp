@@ -604,7 +604,8 @@ void ScalingOptions::validate() const {
   if (image_width_px < 16 || image_height_px < 16 || image_width_px > 8192 || image_height_px > 8192)
     bad("width/--height", "must be in [16, 8192] pixels");
   if (frames < 1) bad("frames", "must be >= 1");
-  MomentImageOptions{window_px, 4, 1}.validate();
+  if (window_px < 1 || window_px > MomentImageOptions::kMaxWindow || window_px % 2 == 0)
+    bad("window", "must be odd and in [1, " + std::to_string(MomentImageOptions::kMaxWindow) + "]");
   if (robots < 2 || robots > 20000) bad("robots", "must be in [2, 20000]");
   if (measurements < 1) bad("measurements", "must be >= 1");
   if (robot_grain < 1) bad("robot-grain", "must be >= 1");

@@ -95,7 +95,7 @@ TEST(BenchScaling, BadOptionsNameTheOption) {
   expectBad(o, "--robots");
   o = tiny();
   o.window_px = 4;
-  expectBad(o, "window_px");
+  expectBad(o, "--window");
   o = tiny();
   o.log = "/nonexistent/bench.log";
   o.fallback_to_generated = false;
