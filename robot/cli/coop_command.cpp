@@ -16,6 +16,7 @@
 #include "engine/cooperative/centralized_filter.h"
 #include "engine/cooperative/distributed_filter.h"
 #include "engine/error.h"
+#include "robot/config/frontends.h"
 #include "robot/io/atomic_file.h"
 #include "robot/coop/coop_plot.h"
 #include "robot/coop/dds_robot.h"
@@ -558,7 +559,12 @@ int runCoopCommand(int argc, char** argv) {
   robot->add_option("--domain", ro.domain, "DDS domain id (0..200); give each run its own")->capture_default_str();
   robot->add_option("--dds-config", dds_file, "Cyclone DDS XML configuration (default: robot/coop/cyclonedds.xml, built in: loopback, no multicast)");
   robot->add_option("--timeout", ro.timeout_s, "seconds to wait for any message, and for the others to appear")->capture_default_str();
-  robot->add_option("--threads", ro.filter.threads, "threads of the cross-correlation update (0: all cores)")->capture_default_str();
+  CLI::Option* robot_threads = robot->add_option("--threads", ro.filter.threads, "threads of the cross-correlation update (0: all cores)")->capture_default_str();
+  std::string robot_config, sim_config, sc_config;
+  const char* config_help =
+      "YAML configuration (section coop.filter; robot/config/defaults.yaml lists every key); --threads "
+      "given here overrides it. The resolved configuration is written beside the JSON (FILE.config.yaml)";
+  robot->add_option("--config", robot_config, config_help);
   robot->add_option("--out", robot_out, "write the final pose, covariance, cross-covariances (true coordinates) and counts as JSON");
   robot->add_option("--drop-seq", ro.drop_seq, "testing: never send this robot's message number N (the others must notice)");
   robot->add_flag("--quiet", quiet, "no progress on stderr");
@@ -573,7 +579,8 @@ int runCoopCommand(int argc, char** argv) {
       "state and covariance (relative to its scale), the time per measurement of each, memory, and the\n"
       "position error against the truth and against dead reckoning.");
   addHallOptions(simulate, sh, true, 2000);  // the centralized reference holds (3n)^2 doubles
-  simulate->add_option("--threads", sfo.threads, "threads of each robot's cross-correlation update (0: all cores)")->capture_default_str();
+  CLI::Option* sim_threads = simulate->add_option("--threads", sfo.threads, "threads of each robot's cross-correlation update (0: all cores)")->capture_default_str();
+  simulate->add_option("--config", sim_config, config_help);
   simulate->add_option("--json", sim_json, "write robots, steps, max_rel_diff_vs_centralized, distributed_us_per_update, centralized_us_per_update, ... as JSON");
   simulate->add_option("--png", sim_png, "draw the hall, the true tracks, the estimates and their 2-sigma ellipses (PNG)");
 
@@ -589,7 +596,8 @@ int runCoopCommand(int argc, char** argv) {
       "the memory (least squares on log-log), on the fleet's mean.");
   scaling->add_option("--robots-list", ns_text, "the values of n, comma-separated")->capture_default_str();
   scaling->add_option("--seed", sc_seed, "seed of the random robots and measurements")->capture_default_str();
-  scaling->add_option("--threads", cfo.threads, "threads of each robot's cross-correlation update")->capture_default_str();
+  CLI::Option* sc_threads = scaling->add_option("--threads", cfo.threads, "threads of each robot's cross-correlation update")->capture_default_str();
+  scaling->add_option("--config", sc_config, config_help);
   scaling->add_option("--json", sc_json, "write points [n, both times, both memories, difference] and distributed_exponent, centralized_exponent as JSON");
   scaling->add_option("--png", sc_png, "log-log plot of both times against n (PNG)");
 
@@ -617,8 +625,27 @@ int runCoopCommand(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     throw InvalidArgument(std::string(e.what()) + " (see selfloc coop --help)");
   }
-  if (robot->parsed()) return runRobot(ro, robot_out, dds_file, quiet);
-  if (simulate->parsed()) return runSimulate(sh, sfo, sim_json, sim_png);
+  // The file's coop.filter is the base, --threads (when given) wins; the resolved configuration goes
+  // beside the JSON once the run has written it.
+  const auto resolveFilter = [](const std::string& path, const CLI::Option* threads, DistributedFilterOptions& parsed) {
+    config::Configuration cfg = config::configurationOrDefaults(path);
+    DistributedFilterOptions& f = config::frontEnds(cfg).coop.filter;
+    if (threads->count()) f.threads = parsed.threads;
+    parsed = f;
+    return cfg;
+  };
+  const auto withConfig = [](int rc, const std::string& json_path, const config::Configuration& cfg) {
+    if (rc == 0 && !json_path.empty()) config::writeConfigurationBeside(json_path, cfg);
+    return rc;
+  };
+  if (robot->parsed()) {
+    const config::Configuration cfg = resolveFilter(robot_config, robot_threads, ro.filter);
+    return withConfig(runRobot(ro, robot_out, dds_file, quiet), robot_out, cfg);
+  }
+  if (simulate->parsed()) {
+    const config::Configuration cfg = resolveFilter(sim_config, sim_threads, sfo);
+    return withConfig(runSimulate(sh, sfo, sim_json, sim_png), sim_json, cfg);
+  }
   if (scaling->parsed()) {
     std::vector<int> ns;
     std::stringstream ss(ns_text);
@@ -632,7 +659,8 @@ int runCoopCommand(int argc, char** argv) {
         throw InvalidArgument("--robots-list: '" + item + "' is not a whole number");
       }
     }
-    return runScaling(ns, sc_seed, cfo, sc_json, sc_png);
+    const config::Configuration cfg = resolveFilter(sc_config, sc_threads, cfo);
+    return withConfig(runScaling(ns, sc_seed, cfo, sc_json, sc_png), sc_json, cfg);
   }
   if (paper->parsed()) return runPaper(paper_steps, paper_seed, range_every, paper_json, paper_png);
   return 1;

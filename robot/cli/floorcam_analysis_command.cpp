@@ -25,6 +25,7 @@
 #include "engine/error.h"
 #include "engine/vision/floor_projection.h"
 #include "engine/grid/vote_grid.h"
+#include "robot/config/frontends.h"
 #include "robot/io/atomic_file.h"
 #include "robot/io/map_io.h"
 #include "sensors/floorcam/calibration_io.h"
@@ -39,11 +40,33 @@ using json = nlohmann::json;
 
 namespace {
 
-void addAnalysisOptions(CLI::App& app, floorcam::FloorAnalysisOptions& o, bool& dense) {
-  app.add_option("--window", o.moments.window_px, "moment window side in pixels (odd, 1..15)")->capture_default_str();
-  app.add_option("--grid-step", o.moments.grid_step_px, "sparse moments: grid spacing in pixels")->capture_default_str();
-  app.add_option("--threads", o.moments.threads, "threads of the moment kernel (0: all cores)")->capture_default_str();
-  app.add_flag("--dense", dense, "moments at every pixel instead of the sparse grid");
+// The analysis options a command line gave, to lay over the configuration's (resolveAnalysis).
+struct AnalysisCli {
+  CLI::Option *window = nullptr, *grid_step = nullptr, *threads = nullptr, *dense = nullptr;
+  std::string config;  // --config FILE
+};
+
+void addAnalysisOptions(CLI::App& app, floorcam::FloorAnalysisOptions& o, bool& dense, AnalysisCli& c) {
+  c.window = app.add_option("--window", o.moments.window_px, "moment window side in pixels (odd, 1..15)")->capture_default_str();
+  c.grid_step = app.add_option("--grid-step", o.moments.grid_step_px, "sparse moments: grid spacing in pixels")->capture_default_str();
+  c.threads = app.add_option("--threads", o.moments.threads, "threads of the moment kernel (0: all cores)")->capture_default_str();
+  c.dense = app.add_flag("--dense", dense, "moments at every pixel instead of the sparse grid");
+  app.add_option("--config", c.config,
+                 "YAML configuration (section floorcam; robot/config/defaults.yaml lists every key); the options "
+                 "given here override it. The resolved configuration is written to DIR/config.yaml");
+}
+
+// The configuration (--config FILE or the defaults) with the analysis options the command line gave
+// laid over its floorcam.analysis.
+config::Configuration resolveAnalysis(const AnalysisCli& c, const floorcam::FloorAnalysisOptions& parsed, bool dense) {
+  config::Configuration cfg = config::configurationOrDefaults(c.config);
+  floorcam::FloorAnalysisOptions& o = config::frontEnds(cfg).floorcam.analysis;
+  if (c.window->count()) o.moments.window_px = parsed.moments.window_px;
+  if (c.grid_step->count()) o.moments.grid_step_px = parsed.moments.grid_step_px;
+  if (c.threads->count()) o.moments.threads = parsed.moments.threads;
+  if (c.dense->count()) o.sparse_moments = !dense;
+  o.validate();
+  return cfg;
 }
 
 json polygonJson(const std::vector<Vec2>& poly) {
@@ -124,10 +147,12 @@ struct AnalyzeArgs {
   std::string image, calib, out;
   floorcam::FloorAnalysisOptions options;
   bool dense = false;
+  AnalysisCli cli;
 };
 
 int runAnalyze(AnalyzeArgs& a) {
-  a.options.sparse_moments = !a.dense;
+  const config::Configuration cfg = resolveAnalysis(a.cli, a.options, a.dense);
+  a.options = config::frontEnds(cfg).floorcam.analysis;
   // Every input is read and checked before anything is written.
   const vision::FloorCalibration calib = floorcam::readCalibrationYaml(a.calib);
   const cv::Mat image = readFrameImage(a.image);
@@ -153,6 +178,7 @@ int runAnalyze(AnalyzeArgs& a) {
   writePng(fs::path(a.out) / "moments.png", floorcam::momentPicture(analyzer.moments()));
   writePng(fs::path(a.out) / "overlay.png", floorcam::maskOverlay(image, r));
   writeFileAtomically((fs::path(a.out) / "analysis.json").string(), j.dump(2) + "\n");
+  writeFileAtomically((fs::path(a.out) / "config.yaml").string(), config::configurationYaml(cfg));
   std::printf("free_fraction %.4f, %zu polygon vertices, analyze %.2f ms -> %s\n", r.free_fraction, polygon.size(),
               r.analyze_ms + polygon_ms, a.out.c_str());
   return 0;
@@ -165,10 +191,20 @@ struct MapArgs {
   VoteGridOptions grid;
   bool dense = false;
   int scale = 4;
+  AnalysisCli cli;
+  CLI::Option *resolution = nullptr, *column_step = nullptr, *max_range = nullptr;
 };
 
 int runMap(MapArgs& a) {
-  a.options.sparse_moments = !a.dense;
+  config::Configuration cfg = resolveAnalysis(a.cli, a.options, a.dense);
+  a.options = config::frontEnds(cfg).floorcam.analysis;
+  floorcam::FloorMappingOptions& mapping = config::frontEnds(cfg).floorcam.mapping;
+  if (a.column_step->count()) mapping.column_step_px = a.mapping.column_step_px;
+  if (a.max_range->count()) mapping.max_range_m = a.mapping.max_range_m;
+  if (a.resolution->count()) cfg.vote_grid.resolution = a.grid.resolution;
+  a.mapping = mapping;
+  a.grid = cfg.vote_grid;
+  a.grid.validate();
   a.mapping.validate();
   const vision::FloorCalibration calib = floorcam::readCalibrationYaml(a.calib);
   const auto poses = floorcam::readPosesFile(a.poses);
@@ -211,6 +247,7 @@ int runMap(MapArgs& a) {
   writeMapServer(grid, (fs::path(a.out) / "map.yaml").string(), "map.pgm");
   writeMapPng(grid, path, (fs::path(a.out) / "map.png").string(), a.scale);
   writeFileAtomically((fs::path(a.out) / "report.json").string(), report.dump(2) + "\n");
+  writeFileAtomically((fs::path(a.out) / "config.yaml").string(), config::configurationYaml(cfg));
   std::printf("%zu frames, %zu free / %zu obstacle cells -> %s\n", poses.size(), grid.count(CellState::Free),
               grid.count(CellState::Obstacle), a.out.c_str());
   return 0;
@@ -368,7 +405,7 @@ void addFloorcamAnalysisCommands(CLI::App& group, FloorcamAction& action) {
   an->add_option("IMAGE", aa->image, "8-bit colour image (PNG, JPEG), the calibration's size")->required();
   an->add_option("--calib", aa->calib, "CALIB.yaml (CAMERA.md section 1)")->required();
   an->add_option("--out", aa->out, "output directory (created)")->required();
-  addAnalysisOptions(*an, aa->options, aa->dense);
+  addAnalysisOptions(*an, aa->options, aa->dense, aa->cli);
   an->callback([aa, &action] { action = [aa] { return runAnalyze(*aa); }; });
 
   auto ma = std::make_shared<MapArgs>();
@@ -385,12 +422,12 @@ void addFloorcamAnalysisCommands(CLI::App& group, FloorcamAction& action) {
   mp->add_option("--calib", ma->calib, "CALIB.yaml")->required();
   mp->add_option("--poses", ma->poses, "POSES.txt")->required();
   mp->add_option("--out", ma->out, "output directory (created)")->required();
-  mp->add_option("--resolution", ma->grid.resolution, "cell side, metres")->capture_default_str();
-  mp->add_option("--column-step", ma->mapping.column_step_px, "every n-th image column is a ray")->capture_default_str();
-  mp->add_option("--max-range", ma->mapping.max_range_m, "floor farther than this (m) is not mapped")
+  ma->resolution = mp->add_option("--resolution", ma->grid.resolution, "cell side, metres (vote_grid.resolution)")->capture_default_str();
+  ma->column_step = mp->add_option("--column-step", ma->mapping.column_step_px, "every n-th image column is a ray")->capture_default_str();
+  ma->max_range = mp->add_option("--max-range", ma->mapping.max_range_m, "floor farther than this (m) is not mapped")
       ->capture_default_str();
   mp->add_option("--png-scale", ma->scale, "map.png pixels per cell")->capture_default_str();
-  addAnalysisOptions(*mp, ma->options, ma->dense);
+  addAnalysisOptions(*mp, ma->options, ma->dense, ma->cli);
   mp->callback([ma, &action] { action = [ma] { return runMap(*ma); }; });
 
   auto ea = std::make_shared<EvaluateArgs>();

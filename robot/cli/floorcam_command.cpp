@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "engine/error.h"
+#include "robot/config/frontends.h"
 #include "robot/io/atomic_file.h"
 #include "robot/cli/progress.h"
 #include "engine/vision/floor_calibration_error.h"
@@ -46,13 +47,18 @@ struct CalibrateArgs {
   std::vector<std::string> images;
   std::string poses, out;
   double square_m = 0.21;
+  std::string config;
+  CLI::Option* square_opt = nullptr;
 };
 
 int runCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
-  floorcam::CalibrationOptions opt;
-  opt.square_side_m = a.square_m;
+  // The file's floorcam.calibration and floorcam.square are the base; --square, when given, wins.
+  config::Configuration cfg = config::configurationOrDefaults(a.config);
+  config::FloorcamSection& sec = config::frontEnds(cfg).floorcam;
+  if (a.square_opt && a.square_opt->count()) sec.calibration.square_side_m = a.square_m;
+  const floorcam::CalibrationOptions opt = sec.calibration;
   opt.validate();
   if (static_cast<int>(a.images.size()) < opt.min_images)
     throw InvalidArgument("calibrate needs at least " + std::to_string(opt.min_images) + " images, got " +
@@ -67,11 +73,11 @@ int runCalibrate(const CalibrateArgs& a) {
     images.push_back({p, floorcam::readColorImage(p)});
   }
   const double read_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const floorcam::ImageCalibration ic = floorcam::calibrateFromImages(images, lines, a.poses, opt);
+  const floorcam::ImageCalibration ic = floorcam::calibrateFromImages(images, lines, a.poses, opt, sec.square);
   const floorcam::CalibrationResult& r = ic.result;
   writeFileAtomically(a.out, floorcam::formatCalibrationYaml(
                                  r.calibration, {"selfloc floorcam calibrate: " + std::to_string(ic.views.size()) +
-                                                 " images, square " + fmtNum(a.square_m, 3) + " m",
+                                                 " images, square " + fmtNum(opt.square_side_m, 3) + " m",
                                                  "reprojection rms " + fmtNum(r.rms_reprojection_px) + " px, max " +
                                                      fmtNum(r.max_reprojection_px) + " px"}));
   std::printf("images       %zu (frame S from %s), %d x %d\n", ic.views.size(), ic.views[0].name.c_str(),
@@ -85,6 +91,7 @@ int runCalibrate(const CalibrateArgs& a) {
   const double cpu_ms = 1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   std::printf("time         %.1f ms reading, %.1f ms square detection, %.2f ms estimation (wall); %.1f ms CPU in all\n",
               read_ms, ic.detect_ms, ic.estimate_ms, cpu_ms);
+  config::writeConfigurationBeside(a.out, cfg);  // CALIB.yaml -> CALIB.config.yaml
   std::printf("wrote        %s\n", a.out.c_str());
   return 0;
 }
@@ -247,8 +254,11 @@ void addFloorcamCalibrationCommands(CLI::App& group, FloorcamAction& action) {
       "motion).");
   c->add_option("IMAGES", ca->images, "calibration images (PNG or JPEG), at least 4")->required();
   c->add_option("--poses", ca->poses, "POSES.txt: the robot pose of each image")->required();
-  c->add_option("--square", ca->square_m, "side of the white square, metres")->capture_default_str();
-  c->add_option("--out", ca->out, "the calibration file to write (CALIB.yaml)")->required();
+  ca->square_opt = c->add_option("--square", ca->square_m, "side of the white square, metres")->capture_default_str();
+  c->add_option("--out", ca->out, "the calibration file to write (CALIB.yaml; the configuration beside it: CALIB.config.yaml)")->required();
+  c->add_option("--config", ca->config,
+                "YAML configuration (sections floorcam.calibration, floorcam.square; robot/config/defaults.yaml "
+                "lists every key); --square given here overrides it");
   c->callback([ca, &action] { action = [ca] { return runCalibrate(*ca); }; });
 
   auto cm = std::make_shared<CompareArgs>();

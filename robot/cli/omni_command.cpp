@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "engine/error.h"
+#include "robot/config/frontends.h"
 #include "robot/io/atomic_file.h"
 #include "sensors/omni/edge_scoring.h"
 #include "sensors/omni/mirror_model.h"
@@ -69,15 +70,18 @@ std::string edgesJson(const std::vector<omni::RadialEdge>& edges, double ms) {
   return j.dump(1) + "\n";
 }
 
-int runEdges(const std::string& image_path, const std::string& mirror_path, const std::string& out) {
+int runEdges(const std::string& image_path, const std::string& mirror_path, const std::string& out,
+             const std::string& config_path) {
+  const config::Configuration cfg = config::configurationOrDefaults(config_path);
   const omni::OmniSensor sensor = omni::readMirrorYaml(mirror_path);
   const cv::Mat image = readImage(image_path);
   omni::checkImageSize(sensor, image.cols, image.rows, image_path);
-  const omni::RadialEdgeDetector detector(sensor);
+  const omni::RadialEdgeDetector detector(sensor, config::frontEnds(cfg).omni.edges);
   const auto t0 = Clock::now();
   const auto edges = detector.detect(image);
   const double ms = msSince(t0);
   writeFileAtomically(out, edgesJson(edges, ms));
+  config::writeConfigurationBeside(out, cfg);
   return 0;
 }
 
@@ -213,7 +217,7 @@ int runOmniCommand(int argc, char** argv) {
   CLI::App app{"The omnidirectional camera (paper section 3; interface: CAMERA.md section 2)", "selfloc omni"};
   app.require_subcommand(1);
 
-  std::string image, mirror, json;
+  std::string image, mirror, json, edges_config;
   auto* edges = app.add_subcommand("edges",
       "Vertical edges of one image as radial lines. Writes OUT: {\"edges\": [{\"azimuth_deg\" (robot frame, "
       "counter-clockwise from forward, (-180, 180]), \"distance_m\" (from the mirror axis to the edge's floor "
@@ -221,7 +225,9 @@ int runOmniCommand(int argc, char** argv) {
       "wall time, without file I/O)}");
   edges->add_option("IMAGE", image, "8-bit colour image of the mirror file's size")->required();
   edges->add_option("--mirror", mirror, "MIRROR.yaml (CAMERA.md section 2)")->required();
-  edges->add_option("--json", json, "output JSON file")->required();
+  edges->add_option("--json", json, "output JSON file (and the configuration beside it: FILE.config.yaml)")->required();
+  edges->add_option("--config", edges_config,
+                    "YAML configuration (section omni.edges; robot/config/defaults.yaml lists every key)");
 
   SimulateArgs sa;
   auto* simulate = app.add_subcommand("simulate",
@@ -259,7 +265,7 @@ int runOmniCommand(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  if (edges->parsed()) return runEdges(image, mirror, json);
+  if (edges->parsed()) return runEdges(image, mirror, json, edges_config);
   if (simulate->parsed()) return runSimulate(sa);
   if (bench->parsed()) return runBench(ba);
   for (const auto& x : extra)

@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "engine/error.h"
+#include "robot/config/frontends.h"
 #include "robot/io/atomic_file.h"
 #include "robot/cli/omni_command.h"
 #include "robot/cli/progress.h"
@@ -31,8 +32,8 @@ double msSince(Clock::time_point t0) {
 }
 
 // The detector on the drive's frames: the mirror read once, each frame decoded and checked for size.
-EdgeSource detectorSource(const omni::DriveDir& drive) {
-  auto det = std::make_shared<omni::RadialEdgeDetector>(omni::readMirrorYaml(drive.mirror_path));
+EdgeSource detectorSource(const omni::DriveDir& drive, const omni::RadialEdgeOptions& options) {
+  auto det = std::make_shared<omni::RadialEdgeDetector>(omni::readMirrorYaml(drive.mirror_path), options);
   return [det, &drive](std::size_t k, double& detect_ms) {
     const std::string& path = drive.frames[k];
     const cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
@@ -179,13 +180,20 @@ namespace {
 struct TracksArgs {
   std::string dir, out, json;
   int width = 1200, height = 700;
+  std::string config;
 };
 
 struct LocalizeArgs {
   std::string dir, out, truth;
   bool no_distance = false;
   double bearing_sigma_deg = radToDeg(omni::OmniLocalizerOptions{}.bearing_sigma_rad);
+  std::string config;
+  CLI::Option *no_distance_opt = nullptr, *bearing_sigma_opt = nullptr;
 };
+
+const char* kConfigHelp =
+    "YAML configuration (section omni: edges and localizer; robot/config/defaults.yaml lists every key); the "
+    "options given here override it";
 
 const char* kDirHelp = "drive directory (mirror.yaml, frames/NNNNNN.png, odometry.txt, landmarks.txt, initial_pose.txt)";
 
@@ -200,6 +208,7 @@ CLI::App* addTracks(CLI::App& parent, TracksArgs& a) {
   c->add_option("--json", a.json, "also the tracks as JSON");
   c->add_option("--width", a.width, "figure width, px")->capture_default_str();
   c->add_option("--height", a.height, "figure height, px")->capture_default_str();
+  c->add_option("--config", a.config, kConfigHelp);
   return c;
 }
 
@@ -217,15 +226,18 @@ CLI::App* addLocalize(CLI::App& parent, LocalizeArgs& a) {
   c->add_option("DIR", a.dir, kDirHelp)->required();
   c->add_option("--json", a.out, "output JSON")->required();
   c->add_option("--truth", a.truth, "true poses `t x y theta` per frame (omni simulate's truth.txt): report the errors");
-  c->add_flag("--no-distance", a.no_distance, "correct the pose with bearings only (floor distances still associate)");
-  c->add_option("--bearing-sigma-deg", a.bearing_sigma_deg, "azimuth noise of an edge in the pose update, deg")
+  a.no_distance_opt = c->add_flag("--no-distance", a.no_distance, "correct the pose with bearings only (floor distances still associate)");
+  a.bearing_sigma_opt = c->add_option("--bearing-sigma-deg", a.bearing_sigma_deg, "azimuth noise of an edge in the pose update, deg")
       ->capture_default_str();
+  c->add_option("--config", a.config, std::string(kConfigHelp) + " (the resolved one: OUT.config.yaml)");
   return c;
 }
 
 int doTracks(const TracksArgs& a) {
+  const config::Configuration cfg = config::configurationOrDefaults(a.config);
+  const config::OmniSection& sec = config::frontEnds(cfg).omni;
   const omni::DriveDir drive = omni::readDriveDir(a.dir);
-  const auto tracks = trackDrive(drive, detectorSource(drive), {}, true);
+  const auto tracks = trackDrive(drive, detectorSource(drive, sec.edges), sec.localizer.tracker, true);
   const auto png = drawTracksPng(tracks, drive.odometry.front().t, drive.odometry.back().t, a.width, a.height);
   if (!a.json.empty()) {
     nlohmann::json j = nlohmann::json::array();
@@ -249,9 +261,12 @@ double median(std::vector<double> v) {
 }
 
 int doLocalize(const LocalizeArgs& a) {
-  omni::OmniLocalizerOptions o;
-  o.use_distance = !a.no_distance;
-  o.bearing_sigma_rad = degToRad(a.bearing_sigma_deg);
+  // The file's omni section is the base; --no-distance and --bearing-sigma-deg, when given, win.
+  config::Configuration cfg = config::configurationOrDefaults(a.config);
+  config::OmniSection& sec = config::frontEnds(cfg).omni;
+  if (a.no_distance_opt && a.no_distance_opt->count()) sec.localizer.use_distance = !a.no_distance;
+  if (a.bearing_sigma_opt && a.bearing_sigma_opt->count()) sec.localizer.bearing_sigma_rad = degToRad(a.bearing_sigma_deg);
+  const omni::OmniLocalizerOptions o = sec.localizer;
   o.validate();
   const omni::DriveDir drive = omni::readDriveDir(a.dir);
   std::vector<omni::OdometryRecord> truth;
@@ -261,7 +276,7 @@ int doLocalize(const LocalizeArgs& a) {
       throw ParseError(a.truth, 0, "has " + std::to_string(truth.size()) + " poses for " +
                                        std::to_string(drive.frames.size()) + " frames");
   }
-  const OmniLocalizeRun run = localizeDrive(drive, detectorSource(drive), o, true);
+  const OmniLocalizeRun run = localizeDrive(drive, detectorSource(drive, sec.edges), o, true);
   nlohmann::json j = nlohmann::json::parse(localizeJson(run));
   if (!truth.empty()) {
     std::vector<double> pos, rot;
@@ -277,6 +292,7 @@ int doLocalize(const LocalizeArgs& a) {
                  median(pos), median(rot));
   }
   writeFileAtomically(a.out, j.dump(1) + "\n");
+  config::writeConfigurationBeside(a.out, cfg);
   std::fprintf(stderr, "omni localize: %zu frames, %.2f ms/frame (detection %.2f, tracking %.3f) -> %s\n",
                run.poses.size(), run.detect_ms_per_frame + run.track_ms_per_frame, run.detect_ms_per_frame,
                run.track_ms_per_frame, a.out.c_str());

@@ -20,6 +20,7 @@
 #include "engine/planning/grid_planner.h"
 #include "engine/planning/planning_map.h"
 #include "engine/planning/visibility_planner.h"
+#include "robot/config/frontends.h"
 #include "robot/io/atomic_file.h"
 #include "robot/exploration/explorer.h"
 #include "robot/exploration/generated_map.h"
@@ -95,18 +96,43 @@ int parse(CLI::App& app, int argc, char** argv) {
   return -1;
 }
 
-void addObstacleOptions(CLI::App& app, ObstacleOptions& o, std::string& unknown) {
-  app.add_option("--unknown", unknown, "unknown cells count as: obstacle (nothing is known there) or free")
+// The obstacle options a command line gave, to lay over the configuration's (see resolve()).
+struct ObstacleCli {
+  CLI::Option *unknown = nullptr, *closing = nullptr, *min_obstacle = nullptr, *min_hole = nullptr,
+              *smoothing = nullptr;
+};
+
+ObstacleCli addObstacleOptions(CLI::App& app, ObstacleOptions& o, std::string& unknown) {
+  ObstacleCli c;
+  c.unknown = app.add_option("--unknown", unknown, "unknown cells count as: obstacle (nothing is known there) or free")
       ->check(CLI::IsMember({"obstacle", "free"}))
       ->capture_default_str();
-  app.add_option("--closing", o.closing_cells, "closing (cells): joins wall fragments up to twice this many cells apart")
+  c.closing = app.add_option("--closing", o.closing_cells, "closing (cells): joins wall fragments up to twice this many cells apart")
       ->capture_default_str();
-  app.add_option("--min-obstacle", o.min_obstacle_area_m2, "specks: obstacle components smaller than this (m^2) are dropped")
+  c.min_obstacle = app.add_option("--min-obstacle", o.min_obstacle_area_m2, "specks: obstacle components smaller than this (m^2) are dropped")
       ->capture_default_str();
-  app.add_option("--min-hole", o.min_hole_area_m2, "enclosed free pockets smaller than this (m^2) are filled")
+  c.min_hole = app.add_option("--min-hole", o.min_hole_area_m2, "enclosed free pockets smaller than this (m^2) are filled")
       ->capture_default_str();
-  app.add_option("--smoothing", o.smoothing_m, "notches of the cell outlines up to this deep (m) are filled")
+  c.smoothing = app.add_option("--smoothing", o.smoothing_m, "notches of the cell outlines up to this deep (m) are filled")
       ->capture_default_str();
+  return c;
+}
+
+CLI::Option* addConfigOption(CLI::App& app, std::string& path) {
+  return app.add_option("--config", path,
+                        "YAML configuration (section planning; robot/config/defaults.yaml lists every key); "
+                        "the options given here override it");
+}
+
+// The configuration's obstacle options with those the command line gave laid over them.
+ObstacleOptions resolve(const ObstacleCli& c, const ObstacleOptions& parsed, const std::string& unknown,
+                        ObstacleOptions base) {
+  if (c.unknown->count()) base.unknown_is_obstacle = unknown == "obstacle";
+  if (c.closing->count()) base.closing_cells = parsed.closing_cells;
+  if (c.min_obstacle->count()) base.min_obstacle_area_m2 = parsed.min_obstacle_area_m2;
+  if (c.min_hole->count()) base.min_hole_area_m2 = parsed.min_hole_area_m2;
+  if (c.smoothing->count()) base.smoothing_m = parsed.smoothing_m;
+  return base;
 }
 
 // ---- plan MAP --from --to ----
@@ -124,27 +150,38 @@ int runPlan(int argc, char** argv) {
       "obstacles (red) and the path (blue, start green, goal red).\n"
       "Subcommands: `selfloc plan explore --help`, `selfloc plan bench --help`.",
       "selfloc plan"};
-  std::string map_path, from_s, to_s, json_path, png_path, unknown = "obstacle";
-  GrowOptions grow;
-  ObstacleOptions obst;
+  std::string map_path, from_s, to_s, json_path, png_path, unknown = "obstacle", config_path;
+  GrowOptions parsed_grow;
+  ObstacleOptions parsed_obst;
   int threads = 1;
   app.add_option("MAP", map_path, "ROS map_server YAML (its PGM beside it)")->required();
   app.add_option("--from", from_s, "start X,Y (metres, map frame)")->required();
   app.add_option("--to", to_s, "goal X,Y (metres, map frame)")->required();
-  app.add_option("--robot-width", grow.robot_width_m, "robot width (m); obstacles grow by half of it")->required();
-  app.add_option("--json", json_path, "write the result as JSON");
+  CLI::Option* width_opt = app.add_option("--robot-width", parsed_grow.robot_width_m,
+                                          "robot width (m); obstacles grow by half of it (required unless "
+                                          "--config gives planning.grow.robot_width_m)");
+  app.add_option("--json", json_path, "write the result as JSON (and the configuration beside it: FILE.config.yaml)");
   app.add_option("--png", png_path, "draw the map, grown obstacles and path (PNG)");
   app.add_option("--threads", threads, "threads building the visibility graph (0: all cores)")->capture_default_str();
-  addObstacleOptions(app, obst, unknown);
+  const ObstacleCli obst_cli = addObstacleOptions(app, parsed_obst, unknown);
+  addConfigOption(app, config_path);
   if (const int rc = parse(app, argc, argv); rc >= 0) return rc;
-  obst.unknown_is_obstacle = unknown == "obstacle";
+  // Without a file the width must be given: there is no robot of a default width.
+  if (config_path.empty() && !width_opt->count()) throw InvalidArgument("--robot-width is required (or --config FILE)");
+  config::Configuration cfg = config::configurationOrDefaults(config_path);
+  config::PlanningSection& planning = config::frontEnds(cfg).planning;
+  if (width_opt->count()) planning.grow.robot_width_m = parsed_grow.robot_width_m;
+  planning.obstacles = resolve(obst_cli, parsed_obst, unknown, planning.obstacles);
+  const GrowOptions grow = planning.grow;
+  const ObstacleOptions obst = planning.obstacles;
   const Vec2 from = parsePoint(from_s, "--from"), to = parsePoint(to_s, "--to");
   grow.validate();
+  obst.validate();
   if (threads < 0) throw InvalidArgument("--threads must be >= 0");
   const OccupancyGrid grid = readMapServer(map_path);
   const auto t0 = Clock::now();
   const PlanningMap pm = buildPlanningMap(grid, obst, grow);
-  const VisibilityPlanner planner(pm.grown, {}, threads);
+  const VisibilityPlanner planner(pm.grown, planning.visibility, threads);
   const double build_ms = msSince(t0);
   const auto pointFree = [&](const Vec2& p) { return planner.pointFree(p); };
   checkEndpoint(pm, from, "start", pointFree);
@@ -169,6 +206,7 @@ int runPlan(int argc, char** argv) {
               {"robot_width_m", grow.robot_width_m}, {"from", {from.x(), from.y()}},
               {"to", {to.x(), to.y()}},     {"map", map_path}};
     writeFileAtomically(json_path, j.dump(2) + "\n");
+    config::writeConfigurationBeside(json_path, cfg);
     std::printf("wrote %s\n", json_path.c_str());
   }
   if (!png_path.empty()) {

@@ -7,14 +7,16 @@
 #include <pthread.h>
 
 #include "engine/error.h"
+#include "robot/config/frontends.h"
 #include "robot/service/localization_server.h"
 #include "robot/service/service_map.h"
 
 namespace selfloc::cli {
 
-int runServeCommand(int argc, char** argv) {
-  service::ServerOptions o;
-  std::string map_path, name;
+int parseServeArguments(int argc, char** argv, ServeArguments& out) {
+  service::ServerOptions& o = out.options;
+  std::string& map_path = out.map_path;
+  std::string& name = out.name;
   CLI::App app{
       "Serves live localization over gRPC (robot/service/selfloc.proto): each robot opens a Localize\n"
       "stream of frames (a laser scan with its stamp and odometry) and gets one pose estimate per frame:\n"
@@ -35,16 +37,16 @@ int runServeCommand(int argc, char** argv) {
   app.add_option("--relocalize-threads", o.relocalize_threads,
                  "threads for relocalizations (and the voting localizer's), at a lower OS priority than tracking")
       ->capture_default_str();
-  app.add_option("--relocalize-scans", o.tracker.relocalize_scans,
+  CLI::Option* scans_opt = app.add_option("--relocalize-scans", o.tracker.relocalize_scans,
                  "frames since the track was lost that a relocalization localizes together (by odometry)")
       ->capture_default_str();
-  app.add_option("--relocalize-min-scans", o.tracker.relocalize_min_scans,
+  CLI::Option* min_scans_opt = app.add_option("--relocalize-min-scans", o.tracker.relocalize_min_scans,
                  "frames (with odometry) seen before a relocalization is tried")
       ->capture_default_str();
-  app.add_option("--relocalize-min-confidence", o.tracker.relocalize_min_confidence,
+  CLI::Option* confidence_opt = app.add_option("--relocalize-min-confidence", o.tracker.relocalize_min_confidence,
                  "a relocalization less sure than this waits for the next frame (until --relocalize-scans)")
       ->capture_default_str();
-  app.add_option("--track-min-inliers", o.tracker.min_inliers,
+  CLI::Option* inliers_opt = app.add_option("--track-min-inliers", o.tracker.min_inliers,
                  "fraction of a frame's returns on the map's walls for it to count as tracked")
       ->capture_default_str();
   bool sync = false;
@@ -56,16 +58,46 @@ int runServeCommand(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-rays", o.max_rays, "scans with more rays are answered INVALID_ARGUMENT")->capture_default_str();
   app.add_option("--grace", o.shutdown_grace_s, "seconds to finish in-flight frames on shutdown")->capture_default_str();
+  std::string config_path;
+  app.add_option("--config", config_path,
+                 "YAML configuration (section service: the map and the tracking; robot/config/defaults.yaml "
+                 "lists every key); the options given here override it");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  // The file's service section is the base; the tracking options given on the command line win.
+  {
+    const service::ServerOptions parsed = o;
+    const config::Configuration cfg = config::configurationOrDefaults(config_path);
+    const config::ServiceSection& sec = config::frontEnds(cfg).service;
+    try {
+      config::validateServiceSection(sec);
+    } catch (const InvalidArgument& e) {
+      throw ParseError(config_path.empty() ? "the defaults" : config_path, 0, e.what());
+    }
+    o.map = sec.map;
+    o.tracker = sec.tracker;
+    if (scans_opt->count()) o.tracker.relocalize_scans = parsed.tracker.relocalize_scans;
+    if (min_scans_opt->count()) o.tracker.relocalize_min_scans = parsed.tracker.relocalize_min_scans;
+    if (confidence_opt->count()) o.tracker.relocalize_min_confidence = parsed.tracker.relocalize_min_confidence;
+    if (inliers_opt->count()) o.tracker.min_inliers = parsed.tracker.min_inliers;
   }
   // The voting localizer runs on the relocalization threads' priority only if it has no helpers of
   // its own: oneTBB's workers would compete with tracking at full priority.
   o.map.localizer.threads = o.relocalize_threads;
   o.relocalize_async = !sync;
   if (name.empty()) name = std::filesystem::path(map_path).stem().string();
+  return -1;
+}
+
+int runServeCommand(int argc, char** argv) {
+  ServeArguments args;
+  if (const int rc = parseServeArguments(argc, argv, args); rc >= 0) return rc;
+  const service::ServerOptions& o = args.options;
+  const std::string& map_path = args.map_path;
+  const std::string& name = args.name;
 
   // The signals are taken by sigwait below, not by a handler: gRPC's threads inherit the mask.
   sigset_t signals;

@@ -8,10 +8,13 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <type_traits>
 
 #include "engine/error.h"
+#include "robot/config/frontend_fields.h"
 #include "robot/config/option_fields.h"
+#include "robot/io/atomic_file.h"
 
 namespace selfloc::config {
 namespace {
@@ -149,9 +152,42 @@ template <class V> void topLevel(V& v, Configuration& c) {
   v.section("vote_grid", c.vote_grid);
   v.section("segment_map", c.segment_map);
   v.section("vectorize", c.vectorize);
+  frontEndSections(v, *c.front_ends);
 }
 
 }  // namespace
+
+FrontEndsBox::FrontEndsBox() : p_(std::make_unique<FrontEnds>()) {}
+FrontEndsBox::FrontEndsBox(const FrontEndsBox& other) : p_(std::make_unique<FrontEnds>(*other.p_)) {}
+FrontEndsBox& FrontEndsBox::operator=(const FrontEndsBox& other) {
+  *p_ = *other.p_;
+  return *this;
+}
+FrontEndsBox::~FrontEndsBox() = default;
+
+void FrontEnds::validate() const {
+  floorcam.analysis.validate();
+  floorcam.calibration.validate();
+  floorcam.square.validate();
+  floorcam.mapping.validate();
+  omni.edges.validate();
+  omni.localizer.validate();
+  planning.obstacles.validate();
+  planning.grow.validate();
+  planning.visibility.validate();
+  planning.grid_planner.validate();
+  coop.filter.validate();
+}
+
+void writeConfigurationBeside(const std::string& output_path, const Configuration& c) {
+  std::string stem = output_path;
+  for (const std::string_view ext : {std::string_view(".json"), std::string_view(".yaml")})
+    if (stem.size() > ext.size() && stem.compare(stem.size() - ext.size(), ext.size(), ext) == 0) {
+      stem.resize(stem.size() - ext.size());
+      break;
+    }
+  writeFileAtomically(stem + ".config.yaml", configurationYaml(c));
+}
 
 Configuration defaultConfiguration() {
   Configuration c;
@@ -181,6 +217,7 @@ Configuration parseConfiguration(const std::string& text, const std::string& nam
     base.vote_grid.validate();
     base.segment_map.validate();
     base.vectorize.validate();
+    base.front_ends->validate();
   } catch (const InvalidArgument& e) {
     throw ParseError(name, 0, e.what());
   }

@@ -4,6 +4,7 @@
 // written out (a test keeps it equal to the code). Unknown keys are an error naming the key and line,
 // so a misspelt knob never silently does nothing. Each run writes the resolved configuration beside its
 // report (configurationYaml).
+#include <memory>
 #include <string>
 
 #include "engine/grid/cell_limit.h"
@@ -17,6 +18,24 @@
 
 namespace selfloc::config {
 
+struct FrontEnds;  // robot/config/frontends.h: the cameras', planning's, coop's and the service's sections
+
+// Holds the front ends' sections by value (deep copies) without their headers (OpenCV) here.
+class FrontEndsBox {
+ public:
+  FrontEndsBox();
+  FrontEndsBox(const FrontEndsBox& other);
+  FrontEndsBox& operator=(const FrontEndsBox& other);
+  ~FrontEndsBox();
+  FrontEnds& operator*() { return *p_; }
+  const FrontEnds& operator*() const { return *p_; }
+  FrontEnds* operator->() { return p_.get(); }
+  const FrontEnds* operator->() const { return p_.get(); }
+
+ private:
+  std::unique_ptr<FrontEnds> p_;
+};
+
 struct Configuration {
   // Worker threads of every engine object a command makes (0: all cores). The one thread setting:
   // --threads overrides it, and the commands hand it to each matcher, localizer and pose graph.
@@ -29,6 +48,7 @@ struct Configuration {
   VoteGridOptions vote_grid;                   // the maps integrate writes (section 2.3)
   SegmentMergeOptions segment_map;             // the merged segment map integrate writes
   VectorizeOptions vectorize;                  // a map_server grid -> walls (localize)
+  FrontEndsBox front_ends;                     // floorcam, omni, planning, coop, service (frontends.h)
 };
 
 // The defaults of the code, with the project's default method ("all").

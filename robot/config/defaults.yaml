@@ -435,3 +435,256 @@ vectorize:
   fill_unknown_gaps: true
   close_obstacle_gaps: true
   fill_seams: true
+floorcam:
+  analysis:
+    moments:
+      window_px: 7  # px: side of the moment window of eq. 9 (odd, 1..15)
+      grid_step_px: 4  # px: the sparse kernel's grid spacing (1: dense)
+      threads: 0  # threads of the moment kernel (0: all cores); --threads overrides
+    sparse_moments: true  # moments on the sparse grid (false: every pixel); --dense overrides
+    threshold:
+      l_static: 0.07  # HSL lightness (0..1): the static part of eq. 10's threshold on L
+      l_dynamic: 3.0  # times the floor sample's robust spread of L
+      h_static_deg: 10.0  # deg: the static part of the threshold on hue
+      h_dynamic: 3.0  # times the sample's robust circular spread of hue
+      min_saturation_for_hue: 0.1  # HSL S (0..1): hue is tested only above this
+      s_static: 0.05  # HSL S (0..1): the static part of the threshold on saturation
+      s_dynamic: 3.0  # times the sample's robust spread of S
+      moment_gain: 6.0  # eq. 10: moment_max = this times the sample's moment percentile
+      moment_percentile: 0.95  # (0..1] the percentile of the sample's 4th moments
+      min_filter: 0.15  # (0..1): eq. 10's filter below this is an obstacle whatever the colour
+      illumination_fit: true  # reference L as a quadratic surface from a first pass
+    sample_size_px: 64  # px: side of the floor sample square at the bottom centre
+    morphology_px: 5  # px: opening and closing square (odd, 1: none)
+    min_region_px: 400  # px: smaller free blobs and obstacle holes are removed
+    polygon_epsilon_px: 2.0  # px: the free-floor polygon is simplified by at most this
+    polygon_max_range_m: 10.0  # m: the polygon's rays are clipped to this
+  calibration:
+    square_side_m: 0.21  # m: side of the white square (the paper's 21 cm); --square overrides
+    min_images: 4  # fewer calibration images are refused
+    max_iterations: 200  # Levenberg-Marquardt iterations of each stage
+    joint_refinement: true  # refine M and T together at the end
+    min_pose_information: 0.01  # m per m (and per rad): the poses must determine T at least this well
+    homography:
+      max_iterations: 100  # Levenberg-Marquardt iterations
+      relative_tolerance: 1e-12  # stop when the squared error improves by less than this share
+  square:
+    min_area_px: 150.0  # px^2: the square's smallest image area
+    max_area_fraction: 0.5  # its largest share of the image
+    min_fill: 0.85  # contour area / quadrilateral area of a candidate
+    min_contrast: 20.0  # grey levels between the square's inside and its surroundings
+    border_margin_px: 2  # px: vertices closer to the border are refused
+    max_edge_rms_px: 0.6  # px: edge points' spread about a side's fitted line
+  mapping:
+    column_step_px: 4  # px: every n-th image column is a ray; --column-step overrides
+    max_range_m: 4.0  # m: floor farther than this is not mapped; --max-range overrides
+    min_obstacle_px: 3  # px: shorter non-free runs up a column are skipped
+omni:
+  edges:
+    panorama:
+      azimuth_step_deg: 0.25  # deg: row spacing of the unwrapped image
+      radius_step_px: 1.0  # px: column spacing
+      inner_radius_px: 10.0  # px: the first column's image radius
+      rim_margin_px: 1.0  # px: the last column stays this far inside the rim
+      pad_rows: 8  # rows repeated at both ends (no wrap-around in the filters)
+    min_run_px: 8.0  # px: shortest radial run of gradient that makes an edge
+    max_gap_px: 2.0  # px: weak samples bridged inside a run
+    hysteresis: 0.5  # a run extends over samples above this share of the threshold
+    max_drift_rows: 1.5  # rows: a line drifting more over its run is not radial
+    noise_factor: 3.0  # gradient threshold in robust noise units of its radius
+    min_contrast: 5.0  # grey levels: and at least this step
+    rim_reach_px: 4.0  # px: a line must reach this close to the rim ...
+    long_run_px: 30.0  # px: ... unless it is at least this long
+    suppression_deg: 0.6  # deg: non-maximum suppression across azimuth
+    contact_search_px: 4.0  # px: the floor contact is looked for this far out of the run's end
+    blind_margin_px: 0.5  # px: an end this close to a mirror part boundary is no contact
+  localizer:
+    tracker:
+      azimuth_sigma_rad: 0.0087  # rad: detector azimuth noise
+      azimuth_process_sigma_rad: 0.0035  # rad per frame: what the motion model misses
+      distance_sigma_rel: 0.02  # share of the distance (paper 3.2: about 2%)
+      distance_sigma_floor_m: 0.01  # m
+      initial_inverse_distance_per_m: 0.3  # 1/m: an edge first seen without a floor contact
+      initial_inverse_distance_sigma_per_m: 0.35  # 1/m
+      max_inverse_distance_per_m: 5.0  # 1/m: nothing is nearer than its inverse
+      odometry:
+        trans_sigma_per_m: 0.05  # m per m driven: along-track and lateral error
+        rot_sigma_per_m: 0.035  # rad per m driven: heading drift
+        rot_sigma_per_rad: 0.05  # rad per rad turned
+        trans_sigma_floor_m: 0.002  # m per increment (keeps P positive definite)
+        rot_sigma_floor_rad: 0.001  # rad per increment
+      gate_probability: 0.997  # chi-square gate of a detection against a track
+      max_gate_rad: 0.14  # rad: and at most this far, however uncertain the track
+      min_birth_separation_rad: 0.017  # rad: no new track this close to a prediction
+      confirm_hits: 3  # hits before a track counts as an edge
+      tentative_max_misses: 1  # an unconfirmed track dies at this many misses
+      max_misses: 4  # a confirmed track dies after this many misses in a row
+      common_rotation_min_tracks: 3  # confirmed tracks agreeing on a common rotation (0: never)
+      keep_finished: false  # keep dead tracks (omni tracks keeps them anyway)
+    odometry:
+      trans_sigma_per_m: 0.05  # m per m driven: along-track and lateral error
+      rot_sigma_per_m: 0.035  # rad per m driven: heading drift
+      rot_sigma_per_rad: 0.05  # rad per rad turned
+      trans_sigma_floor_m: 0.002  # m per increment (keeps P positive definite)
+      rot_sigma_floor_rad: 0.001  # rad per increment
+    initial_sigma_xy_m: 0.02  # m: the initial pose's position uncertainty
+    initial_sigma_theta_rad: 0.0087  # rad
+    bearing_sigma_rad: 0.0122  # rad: an edge's azimuth noise in the update; --bearing-sigma-deg overrides
+    use_distance: true  # floor-contact distances in the update; --no-distance overrides
+    distance_sigma_floor_m: 0.01  # m: sigma(D) = floor + rel D + quad D^2
+    distance_sigma_rel: 0.02  # share of D
+    distance_sigma_quad_per_m: 0.01  # 1/m
+    min_landmark_range_m: 0.15  # m: map edges considered lie beyond this ...
+    max_landmark_range_m: 8.0  # m: ... and within this of the predicted pose
+    gate_probability: 0.99  # chi-square gate of a track against a map edge
+    ambiguity_margin: 4.0  # Mahalanobis^2 the runner-up must exceed the best by
+    min_track_hits: 2  # a track is used from this many hits on
+    label_max_failures: 2  # failed gates before a track forgets its map edge
+    triangulation_views: 8  # views of a track triangulated for its distance
+    triangulated_range_max_rel_sigma: 0.3  # share of D a triangulated sigma must stay below
+    triangulation:
+      azimuth_sigma_rad: 0.0087  # rad: for the result's covariance
+      min_parallax_rad: 0.035  # rad: rays closer to parallel fix no point
+      max_iterations: 10  # Gauss-Newton iterations on the azimuth residuals
+    selection:
+      max_references: 12  # edges per frame at most (section 3.3)
+      sectors: 8  # azimuth sectors they are spread over
+      min_age_frames: 2  # frames an edge must have been tracked
+      near_distance_m: 1.0  # m: nearer edges score fully, farther ones as 1/D
+      ahead_weight: 0.3  # score of an edge ahead or behind (1: lateral)
+planning:
+  obstacles:
+    unknown_is_obstacle: true  # unknown cells are obstacles; --unknown overrides
+    closing_cells: 1  # cells: closing joins wall fragments up to twice this apart; --closing
+    min_obstacle_area_m2: 0.01  # m^2: smaller obstacle components are dropped; --min-obstacle
+    min_hole_area_m2: 0.1  # m^2: smaller enclosed free pockets are filled; --min-hole
+    smoothing_m: 0.04  # m: outline notches up to this deep are filled; --smoothing
+  grow:
+    robot_width_m: 0.5  # m: obstacles grow by half of it; --robot-width overrides
+    max_arc_step_rad: 0.39269908169872414  # rad: largest angle one edge of a grown corner covers
+  visibility:
+    bucket_m: 0.5  # m: side of the buckets that index the grown obstacles
+    contact_tolerance_m: 1e-07  # m: a segment is blocked only deeper than this
+  grid_planner:
+    max_expansions: 50000000  # cells the A* baseline expands before it gives up
+coop:
+  filter:
+    threads: 1  # threads of a robot's cross-correlation update (0: all cores); --threads overrides
+    grain: 2048  # robots per parallel chunk of that update
+service:
+  map:
+    segment_point_step_m: 0.03  # m: a segment map becomes wall points this far apart
+    point_map:
+      voxel: 0.03  # m: returns thinned to one per voxel
+      normal_radius: 0.2  # m: neighbours that fit a return's line
+      normal_min_points: 4  # fewer neighbours: no line
+      max_thickness: 0.05  # m: a thicker neighbourhood is not a line
+      cell: 0.3  # m: lookup grid
+    vectorize:
+      min_length: 0.3  # m
+      max_line_distance: 1.0  # m
+      max_angle_difference: 0.17453292519943295  # rad
+      min_cells: 4
+      fill_unknown_gaps: true
+      close_obstacle_gaps: true
+      fill_seams: true
+    localizer:
+      map_corners:
+        vertex_tolerance: 1.5  # m: two segments whose lines cross within this of both make a corner
+        min_amplitude: 0.3490658504  # rad: flatter corners are not landmarks
+        max_amplitude: 2.7925268032  # rad: sharper corners are not landmarks
+      partial_corners:
+        vertex_tolerance: 20.0  # m: two segments whose lines cross within this of both make a corner
+        min_amplitude: 0.3490658504  # rad: flatter corners are not landmarks
+        max_amplitude: 2.7925268032  # rad: sharper corners are not landmarks
+      max_amplitude_difference: 0.1745329252  # rad: corner pairs of similar amplitude (section 2.4)
+      max_partial_corners: 60  # strongest corners of the partial map
+      hypothesis_weight: 10.0  # eq. 11's 10
+      cell: 0.1  # m: the Gaussian sum's array
+      sigma: 0.2  # m: each hypothesis' Gaussian
+      gaussian_cutoff: 3.0  # sigmas where a Gaussian is cut
+      margin: 1.0  # m: array margin around the map
+      max_maxima: 0  # local maxima examined (0: all)
+      orientations_per_maximum: 0  # orientations per maximum (0: all)
+      coarse_field:
+        cell: 0.05  # m
+        sigma: 0.25  # m
+        max_distance: 0.6  # m
+        max_angle: 0.5235987756  # rad
+      field:
+        cell: 0.05  # m
+        sigma: 0.1  # m
+        max_distance: 0.3  # m
+        max_angle: 0.5235987756  # rad
+      coarse_step: 0.25  # m
+      max_coarse_samples: 64
+      screen_samples: 8
+      screen_fraction: 0.5
+      fine_step: 0.05  # m
+      refine_top: 20
+      conflict_weight: 0.3
+      conflict_margin: 0.3  # m
+      conflict_ray_stride: 4
+      orientation_bin: 0.0872664626  # rad
+      refine:
+        iterations: 12  # Gauss-Newton iterations on the matched segments
+        test:
+          max_angle: 0.1745329252  # rad: matched segments are this parallel
+          max_distance: 0.3  # m: each end of the overlap within this of the other line
+          min_overlap: 0.05  # m: shorter overlaps do not count
+        converged_translation: 1e-04  # m: a step shorter than this stops
+        converged_rotation: 1e-05  # rad: a turn smaller than this stops
+        min_eigen_ratio: 0.0  # directions weaker than this share of the strongest are not moved
+      refine_tight:
+        iterations: 8  # Gauss-Newton iterations on the matched segments
+        test:
+          max_angle: 0.0872664626  # rad: matched segments are this parallel
+          max_distance: 0.1  # m: each end of the overlap within this of the other line
+          min_overlap: 0.05  # m: shorter overlaps do not count
+        converged_translation: 1e-04  # m: a step shorter than this stops
+        converged_rotation: 1e-05  # rad: a turn smaller than this stops
+        min_eigen_ratio: 0.0  # directions weaker than this share of the strongest are not moved
+      K: 10.0  # eq. 12
+      K1: 180.0  # eq. 12 (degrees of amplitude, as the paper writes it)
+      K2: 0.1  # eq. 12 (m)
+      pair_max_angle: 0.0872664626  # rad
+      pair_max_distance: 0.2  # m
+      distinct_translation: 0.5  # m: the runner-up is another place beyond this
+      distinct_rotation: 0.1745329252  # rad
+      decide: likelihood  # likelihood or eq12
+  tracker:
+    match:
+      iterations: 15  # Gauss-Newton iterations against the point map
+      final_iterations: 10  # iterations at the final gate
+      max_distance_start: 0.3  # m: first gate
+      max_distance_end: 0.08  # m: last gate
+      robust_scale: 0.03  # m: robust kernel scale
+      point_to_point_weight: 0.1  # weight of returns with no line
+      damping: 0.001  # Levenberg damping
+      converged_translation: 1e-05  # m
+      converged_rotation: 1e-06  # rad
+      inlier_distance: 0.05  # m: a return agrees within this
+      point_sigma: 0.1  # m: noise of a return, for the covariance
+    min_inliers: 0.5  # share of a frame's returns on the walls to be TRACKED; --track-min-inliers
+    max_correction_m: 0.5  # m: a larger correction of the prior is a jump
+    max_correction_rad: 0.35  # rad
+    odometry_sigma_m: 0.1  # m per frame: the prior's standard deviation
+    odometry_sigma_rad: 0.0872664626  # rad per frame
+    lost_after: 1  # frames in a row that fail to track before relocalizing
+    relocalize_candidates: 8  # the voting localizer's best answers refined
+    relocalize_min_inliers: 0.6  # share of returns agreeing for a relocalization
+    relocalize_conflict_per_m: 0.05  # score lost per m of wall in seen-free space
+    relocalize_conflict_margin_m: 0.3  # m: how deep in free space that wall lies
+    relocalize_scans: 5  # frames localized together; --relocalize-scans overrides
+    relocalize_min_scans: 3  # frames before one is tried; --relocalize-min-scans
+    relocalize_min_confidence: 0.1  # 1 - runner-up / winner; --relocalize-min-confidence
+    extraction:
+      split_distance: 0.05  # m: split-and-merge splits where a point is further from the line
+      split_distance_per_metre: 0.005  # m per m of range added to that
+      break_distance: 0.25  # m: a range jump breaks a segment
+      break_distance_factor: 10.0  # times the ray spacing at that range
+      merge_angle: 0.0872664626  # rad: neighbouring segments this parallel are merged
+      min_points: 3  # fewer returns make no segment
+      min_length: 0.15  # m: shorter segments are dropped
+      end_outlier_distance: 0.03  # m
+      corner_snap_distance: 0.08  # m
