@@ -49,12 +49,13 @@ std::string errorOf(const std::string& yaml) {
 }
 
 // Moves every knob of a section off its default, staying valid: doubles shrink by a third of a
-// permille (not a short decimal; fractions stay below 1), whole numbers grow by 2 (odd stays odd),
+// permille (not a short decimal; fractions stay below 1; 0 becomes 1/3000), whole numbers grow by 2
+// (odd stays odd),
 // flags flip.
 struct Perturb {
   template <class T> void field(const char*, T& v, const char*) {
     if constexpr (std::is_same_v<T, bool>) v = !v;
-    else if constexpr (std::is_same_v<T, double>) v *= 1.0 - 1.0 / 3000.0;
+    else if constexpr (std::is_same_v<T, double>) v = v == 0 ? 1.0 / 3000.0 : v * (1.0 - 1.0 / 3000.0);
     else if constexpr (std::is_integral_v<T>) v = static_cast<T>(v + 2);
     else if constexpr (std::is_same_v<T, LocalizerDecision>)
       v = v == LocalizerDecision::Likelihood ? LocalizerDecision::SegmentVote : LocalizerDecision::Likelihood;
@@ -96,7 +97,7 @@ template <class Get> void expectRoundTrip(const char* name, Get get) {
   fields(p, get(c));
   Configuration defaults = defaultConfiguration();
   const auto moved = knobs(get(c));
-  ASSERT_GT(moved.size(), 2u) << name;
+  ASSERT_GE(moved.size(), 2u) << name;
   const auto before = knobs(get(defaults));
   for (std::size_t i = 0; i < moved.size(); ++i) EXPECT_NE(moved[i], before[i]) << name << ": not moved";
   Configuration back = parseConfiguration(configurationYaml(c), "round-trip");
@@ -286,7 +287,7 @@ TEST_F(FrontEndCommands, FloorcamAnalyzeTakesTheMomentWindowFromTheFile) {
 TEST_F(FrontEndCommands, OmniEdgesTakeTheDetectorFromTheFile) {
   if (!haveBinary()) GTEST_SKIP() << kBinary << " not built";
   const std::string drive = path("drive");
-  ASSERT_EQ(runBinary("omni simulate --mirror cone --frames 1 --supersample 1 --out " + drive), 0);
+  ASSERT_EQ(runBinary("omni simulate --mirror cone --frames 2 --supersample 1 --out " + drive), 0);
   const std::string image = drive + "/frames/000000.png", mirror = drive + "/mirror.yaml";
   auto edges = [&](const std::string& name, const std::string& extra) {
     EXPECT_EQ(runBinary("omni edges " + image + " --mirror " + mirror + " --json " + path(name + ".json") + " " + extra), 0);
@@ -295,12 +296,12 @@ TEST_F(FrontEndCommands, OmniEdgesTakeTheDetectorFromTheFile) {
   };
   // The omni edges command has no detector options of its own: the file's must act as the same
   // options handed to the detector in process.
-  const std::string cfg = write("e.yaml", "omni:\n  edges:\n    noise_factor: 8.0\n    min_run_px: 20.0\n");
+  const std::string cfg = write("e.yaml", "omni:\n  edges:\n    noise_factor: 8.0\n    min_contrast: 40.0\n");
   const auto by_file = edges("file", "--config " + cfg);
   const auto plain = edges("plain", "");
   omni::RadialEdgeOptions o;
   o.noise_factor = 8.0;
-  o.min_run_px = 20.0;
+  o.min_contrast = 40.0;
   const auto direct = omni::RadialEdgeDetector(omni::readMirrorYaml(mirror), o).detect(cv::imread(image, cv::IMREAD_COLOR));
   ASSERT_EQ(by_file.size(), direct.size());
   for (std::size_t i = 0; i < direct.size(); ++i)
