@@ -158,8 +158,9 @@ int runPlan(int argc, char** argv) {
   app.add_option("--from", from_s, "start X,Y (metres, map frame)")->required();
   app.add_option("--to", to_s, "goal X,Y (metres, map frame)")->required();
   CLI::Option* width_opt = app.add_option("--robot-width", parsed_grow.robot_width_m,
-                                          "robot width (m); obstacles grow by half of it (required unless "
-                                          "--config gives planning.grow.robot_width_m)");
+                                          "robot width (m); obstacles grow by half of it (required without "
+                                          "--config; with it, the file's planning.grow.robot_width_m is the "
+                                          "default, 0.5 when the file does not set it)");
   app.add_option("--json", json_path, "write the result as JSON (and the configuration beside it: FILE.config.yaml)");
   app.add_option("--png", png_path, "draw the map, grown obstacles and path (PNG)");
   app.add_option("--threads", threads, "threads building the visibility graph (0: all cores)")->capture_default_str();
