@@ -9,7 +9,6 @@
 namespace selfloc {
 namespace {
 
-
 TEST(PoseGraphCovariance, ExactMeasurementsRecoverTheTruth) {
   const std::vector<Pose2> truth = testing::squareLoop();
   std::vector<CovarianceEdge> edges;
