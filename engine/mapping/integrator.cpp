@@ -33,6 +33,12 @@ void IntegrateOptions::validate() const {
   if (!(search_min_inliers >= 0 && search_min_inliers <= 1)) throw InvalidArgument("search_min_inliers must be in [0, 1]");
   if (!(search_guess_margin >= 0 && search_restart_offset >= 0 && search_restart_rotation_deg >= 0))
     throw InvalidArgument("search_guess_margin and the search restart offsets must be >= 0");
+  if (!(guess_sigma_translation >= 0 && guess_sigma_rotation_deg > 0))
+    throw InvalidArgument("guess_sigma_translation must be >= 0 and guess_sigma_rotation_deg > 0");
+  if (!(anchored_min_inliers >= 0 && anchored_min_inliers <= 1))
+    throw InvalidArgument("anchored_min_inliers must be in [0, 1]");
+  if (!(anchored_max_shift > 0 && anchored_max_rotation_deg > 0))
+    throw InvalidArgument("anchored_max_shift and anchored_max_rotation_deg must be > 0");
   if (!(search_trigger_inliers >= 0 && search_trigger_inliers <= 1))
     throw InvalidArgument("search_trigger_inliers must be in [0, 1]");
   if (!(alternative_margin >= 0 && alternative_min_distance > 0))
@@ -145,6 +151,9 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
     starts.push_back({c.T_map_scan, rotation_gate});
   const std::size_t first_c = k > options.search_conflict_scans ? k - options.search_conflict_scans : 0;
   const Pose2 guess = prior ? prior->T_1_2 : Pose2();
+  std::optional<PosePrior> guess_prior;
+  if (prior && options.guess_sigma_translation > 0)
+    guess_prior = PosePrior{guess, options.guess_sigma_translation, degToRad(options.guess_sigma_rotation_deg)};
   std::optional<Refined> best;
   double best_score = 0.0;
   bool best_is_gated = false;
@@ -157,7 +166,7 @@ std::optional<Refined> placeByHypotheses(const Matcher& matcher, const PartialMa
     if (repeatsEarlierStart(starts, i)) return false;
     // Turned further than the search window: in a corridor, most often its mirror image.
     if (std::abs(s.T.theta) > options.search.window_rotation) return false;
-    const PointMatchResult pm = matchScanToMap(submap, points[k], s.T, options.point_match);
+    const PointMatchResult pm = matchScanToMap(submap, points[k], s.T, options.point_match, guess_prior);
     if (!pm.ok || pm.inlier_fraction < options.search_min_inliers) return false;
     if (std::abs(pm.T_map_scan.theta) > options.search.window_rotation) return false;
     if (std::hypot(pm.T_map_scan.x - s.T.x, pm.T_map_scan.y - s.T.y) >= options.submap_max_shift ||
@@ -239,7 +248,8 @@ std::vector<Pose2> restartStarts(const std::vector<std::pair<double, Pose2>>& sc
 
 IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& odometry,
                             const IntegrateOptions& options,
-                            const std::function<void(std::size_t, std::size_t)>& progress) {
+                            const std::function<void(std::size_t, std::size_t)>& progress,
+                            const LoopProgress& loop_progress) {
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   MatcherOptions mo = options.matcher;
@@ -252,12 +262,21 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
   out.maps = std::move(maps);
   out.poses.assign(n, Pose2());
   out.fallback.assign(n, false);
+  out.anchored_step.assign(n, false);
   out.step_hessian.assign(n, Eigen::Matrix3d::Zero());
   out.step_alternatives.assign(n, {});
   std::vector<ScanPoints> points;
   points.reserve(n);
   for (const PartialMap& m : out.maps) points.push_back(scanPoints(m.free_space));
 
+  out.scan_seconds.assign(n, 0.0);
+  auto scan_start = std::chrono::steady_clock::now();
+  const auto placed = [&](std::size_t k) {
+    const auto now = std::chrono::steady_clock::now();
+    out.scan_seconds[k] = std::chrono::duration<double>(now - scan_start).count();
+    scan_start = now;
+    if (progress) progress(k + 1, n);
+  };
   for (std::size_t k = 1; k < n; ++k) {
     // The local map: the last scans' segments in the frame of scan k-1, with scan k-1's free space.
     PartialMap local;
@@ -300,7 +319,7 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
         out.fallback[k] = true;
         ++out.fallbacks;
       }
-      if (progress) progress(k + 1, n);
+      placed(k);
       continue;
     }
     MatchResult r = matcher.match(local, out.maps[k], prior);
@@ -362,6 +381,11 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
         best = refineBest(submap, points[k], starts, options.submap_max_shift, options.recovery_min_inliers, 0.0,
                           options.point_match, std::nullopt);
       }
+      if (!best && measured_prior && odometry && options.anchored_min_inliers > 0) {
+        best = refineBest(submap, points[k], {{prior->T_1_2, degToRad(options.anchored_max_rotation_deg)}},
+                          options.anchored_max_shift, options.anchored_min_inliers, 0.0, options.point_match, odometry);
+        if (best) ++out.anchored, out.anchored_step[k] = true;
+      }
       if (best) motion = best->T, fell_back = false, out.step_hessian[k] = best->hessian;
     }
     if (fell_back) {
@@ -369,11 +393,17 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
       ++out.fallbacks;
     }
     out.poses[k] = out.poses[k - 1] * motion;
-    if (progress) progress(k + 1, n);
+    placed(k);
   }
   if (options.loop_closure) {
-    LoopClosureResult lc = closeLoops({out.maps, points, out.fallback, out.step_hessian, &out.step_alternatives}, out.poses, matcher, options.loops,
-                                      options.point_map, options.point_match, options.threads);
+    // An anchored step is as uncertain as the odometry it leaned on: the graph weighs it like a
+    // fallback, so the loops can still bend it (odometry off by tens of degrees ends anchored too).
+    std::vector<bool> weak(n, false);
+    for (std::size_t k = 0; k < n; ++k) weak[k] = out.fallback[k] || (options.anchored_weak && out.anchored_step[k]);
+    LoopClosureResult lc = closeLoops({out.maps, points, weak, out.step_hessian, &out.step_alternatives}, out.poses, matcher, options.loops,
+                                      options.point_map, options.point_match, options.threads, loop_progress);
+    for (std::size_t k = 0; k < n; ++k) out.scan_seconds[k] += lc.end_seconds[k];
+    out.graph_seconds = lc.graph_seconds;
     out.poses = std::move(lc.poses);
     out.loop_edges = std::move(lc.loop_edges);
     out.loops = out.loop_edges.size();

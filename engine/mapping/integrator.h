@@ -71,6 +71,21 @@ struct IntegrateOptions {
   double recovery_rotation_step_deg = 10;
   double recovery_max_rotation_deg = 40;
   double recovery_min_inliers = 0.6;
+  // Last, before a step with odometry falls back to it: the refinement from the odometry with the
+  // odometry as its prior (odometry_sigma_*), kept when at least anchored_min_inliers of the returns
+  // agree and it moved the odometry by less than anchored_max_shift / anchored_max_rotation_deg
+  // (0: never). Where walls are far and the scan sees mostly clutter and pillars (an open hall) few
+  // returns agree with the submap, but those few still fix what they see and the prior the rest.
+  // Such a step is counted in IntegrationResult::anchored, not as a fallback. Off by default: on
+  // acapulco (the open hall) 0.25 takes the fallbacks from 180 to 24 and ATE from 0.78 to 0.35 m,
+  // but on csail it costs a centimetre of ATE (0.096 -> 0.106 m) and at 0.1 on orebro one anchored
+  // step on wrong odometry corrupts the submap of the searched steps after it (0.11 -> 1.2 m);
+  // a 0.1 m / 3 degree bound keeps csail (0.086-0.097 m) but loses the hall (1.1-1.3 m).
+  // docs/integration.md gives the hall configuration.
+  double anchored_min_inliers = 0.0;
+  double anchored_max_shift = 0.3;  // metres
+  double anchored_max_rotation_deg = 15;
+  bool anchored_weak = false;  // weigh an anchored step in the pose graph like a fallback
   // The odometry increment as a Gaussian prior of the refinement (0: none): it fixes what the
   // returns leave open, the position along a featureless corridor.
   double odometry_sigma_translation = 0.1;  // metres
@@ -101,6 +116,12 @@ struct IntegrateOptions {
   double search_motion_weight_translation = 0.03;  // per metre
   double search_guess_margin = 0.05;
   double search_trigger_inliers = 0.9;
+  // The last motion as a weak Gaussian prior of every hypothesis' refinement (0: none): it decides
+  // only what the returns leave open (the position along a featureless corridor, where a start of
+  // the window search would otherwise stay wherever it began), as odometry does with
+  // odometry_sigma_*. Metres and degrees; from the second step on (the first has no last motion).
+  double guess_sigma_translation = 0.0;
+  double guess_sigma_rotation_deg = 20.0;
   // When the winner holds fewer than submap_min_inliers of the returns, the hypotheses that score
   // within alternative_margin of it (the contenders) are refined again from a grid around each: moved
   // by -1, 0, 1 times search_restart_offset metres along each axis and search_restart_rotation_deg in
@@ -135,6 +156,8 @@ struct IntegrationResult {
   std::vector<std::vector<StepAlternative>> step_alternatives;
   std::size_t alternatives_taken = 0;  // steps loop closure moved to one of their alternatives
   std::size_t fallbacks = 0;
+  std::size_t anchored = 0;            // steps placed by the odometry-anchored refinement (anchored_min_inliers)
+  std::vector<bool> anchored_step;     // per scan: placed so (scan 0: false)
   std::size_t odometry_intervals = 0;  // intervals with an odometry prior
   std::size_t searched = 0;            // steps placed by hypotheses (search_without_odometry)
   std::size_t loops_tried = 0;         // loop candidates verified
@@ -142,6 +165,11 @@ struct IntegrationResult {
   std::size_t loops = 0;               // loop edges in the final pose graph
   std::vector<CovarianceEdge> loop_edges;  // those edges
   double seconds = 0.0;            // integration only (parsing excluded)
+  // Cost per scan (how it grows with the log, issue 14): per scan, the time its sequential placement
+  // took plus the time spent on it as a loop end; and the time of the pose-graph optimizations, which
+  // are over the whole graph.
+  std::vector<double> scan_seconds;
+  double graph_seconds = 0.0;
 };
 
 // The starts of the local restarts of a step placed by hypotheses (IntegrateOptions::
@@ -153,9 +181,11 @@ std::vector<Pose2> restartStarts(const std::vector<std::pair<double, Pose2>>& sc
 
 // Integrates the partial maps of consecutive scans (each in its own robot frame, with its free space and
 // returns) into poses; `odometry` holds the measured increments between them (empty: none). The first
-// scan is the origin. progress(done, total) is called after each scan.
+// scan is the origin. progress(done, total) is called after each scan, loop_progress(done, total)
+// after each loop end of the loop search (LoopProgress).
 IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& odometry,
                             const IntegrateOptions& options,
-                            const std::function<void(std::size_t, std::size_t)>& progress = {});
+                            const std::function<void(std::size_t, std::size_t)>& progress = {},
+                            const LoopProgress& loop_progress = {});
 
 }  // namespace selfloc

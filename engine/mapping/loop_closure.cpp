@@ -1,9 +1,14 @@
 #include "engine/mapping/loop_closure.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 
 #include "engine/error.h"
 #include "engine/mapping/segment_map.h"
@@ -16,6 +21,11 @@ void LoopClosureOptions::validate() const {
   if (!(radius >= 0 && gate_translation > 0 && gate_rotation_deg > 0))
     throw InvalidArgument("loop radius and gates must be > 0");
   if (relocalize_rebuild < 1) throw InvalidArgument("loop relocalize_rebuild must be >= 1");
+  if (!(relocalize_max_gate > 0 && relocalize_reuse >= 0 && std::isfinite(relocalize_max_gate) &&
+        std::isfinite(relocalize_reuse)))
+    throw InvalidArgument("loop relocalize_max_gate must be > 0 and relocalize_reuse >= 0 (finite)");
+  if (!(relocalize_cell > 0 && std::isfinite(relocalize_cell)) || relocalize_cell_scans < 1)
+    throw InvalidArgument("loop relocalize_cell must be > 0 and relocalize_cell_scans >= 1");
   if (!(min_point_inliers >= 0 && min_point_inliers <= 1 && max_free_conflict >= 0 && max_free_conflict <= 1 &&
         marginal_min_point_inliers >= 0 && marginal_min_point_inliers <= 1 && marginal_max_free_conflict >= 0 &&
         marginal_max_free_conflict <= 1))
@@ -33,6 +43,43 @@ void LoopClosureOptions::validate() const {
 
 namespace {
 
+// The scans' positions on a uniform grid: the scans within a radius of a point without a pass over
+// the whole log (the loop search looks around every loop end).
+class ScanGrid {
+ public:
+  ScanGrid(const std::vector<Pose2>& poses, double cell) : poses_(poses), cell_(cell) {
+    for (std::size_t j = 0; j < poses.size(); ++j) {
+      const Vec2 p = poses[j].translation();
+      cells_[key(index(p.x()), index(p.y()))].push_back(j);
+    }
+  }
+  // The scans j <= last within `radius` of p as (distance, j), sorted.
+  std::vector<std::pair<double, std::size_t>> within(const Vec2& p, double radius, std::size_t last) const {
+    std::vector<std::pair<double, std::size_t>> out;
+    for (long cx = index(p.x() - radius); cx <= index(p.x() + radius); ++cx)
+      for (long cy = index(p.y() - radius); cy <= index(p.y() + radius); ++cy) {
+        const auto it = cells_.find(key(cx, cy));
+        if (it == cells_.end()) continue;
+        for (std::size_t j : it->second) {
+          if (j > last) break;  // ascending within a cell
+          const double d = (poses_[j].translation() - p).norm();
+          if (d < radius) out.emplace_back(d, j);
+        }
+      }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  long index(double v) const { return static_cast<long>(std::floor(v / cell_)); }
+  static std::int64_t key(long cx, long cy) {
+    return static_cast<std::int64_t>((static_cast<std::uint64_t>(cx) << 32) ^ (static_cast<std::uint64_t>(cy) & 0xffffffffu));
+  }
+  const std::vector<Pose2>& poses_;
+  double cell_;
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> cells_;
+};
+
 Eigen::Matrix3d diagonal(double sigma_translation, double sigma_rotation) {
   return Eigen::Vector3d(sigma_translation * sigma_translation, sigma_translation * sigma_translation,
                          sigma_rotation * sigma_rotation)
@@ -45,18 +92,27 @@ class LoopFinder {
              const LoopClosureOptions& o, const PointMapOptions& pmo, const PointMatchOptions& pmatch, int threads,
              bool estimate_closed)
       : in_(in), poses_(poses), matcher_(matcher), o_(o), pmo_(pmo), pmatch_(pmatch), threads_(threads),
-        estimate_closed_(estimate_closed), n_(poses.size()), path_(n_, 0.0) {
+        estimate_closed_(estimate_closed), n_(poses.size()), path_(n_, 0.0),
+        grid_(poses, std::max(1.0, o.radius)) {
     for (std::size_t k = 1; k < n_; ++k)
       path_[k] = path_[k - 1] + (poses_[k].translation() - poses_[k - 1].translation()).norm();
   }
 
-  std::vector<CovarianceEdge> find(bool relocalize_too, std::size_t& tried, std::size_t& relocalized) {
+  // The loop ends find() visits.
+  std::size_t ends() const { return n_ > o_.min_gap ? (n_ - o_.min_gap + o_.stride - 1) / o_.stride : 0; }
+
+  // `seconds[k]` gains the time spent on loop end k.
+  std::vector<CovarianceEdge> find(bool relocalize_too, std::size_t& tried, std::size_t& relocalized,
+                                   const std::function<void()>& step, std::vector<double>& seconds) {
     std::vector<CovarianceEdge> loops;
     for (std::size_t k = o_.min_gap; k < n_; k += o_.stride) {
+      const auto t0 = std::chrono::steady_clock::now();
       const std::size_t before = loops.size();
       near(k, loops, tried);
       if (relocalize_too && loops.size() == before && o_.relocalize_stride > 0 && (k / o_.stride) % o_.relocalize_stride == 0)
         relocalize(k, loops, tried, relocalized);
+      seconds[k] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (step) step();
     }
     return loops;
   }
@@ -143,12 +199,7 @@ class LoopFinder {
 
   void near(std::size_t k, std::vector<CovarianceEdge>& loops, std::size_t& tried) const {
     // The nearest older scans, at least min_gap apart from each other too.
-    std::vector<std::pair<double, std::size_t>> close;
-    for (std::size_t j = 0; j + o_.min_gap <= k; ++j) {
-      const double d = (poses_[j].translation() - poses_[k].translation()).norm();
-      if (d < o_.radius) close.emplace_back(d, j);
-    }
-    std::sort(close.begin(), close.end());
+    const std::vector<std::pair<double, std::size_t>> close = grid_.within(poses_[k].translation(), o_.radius, k - o_.min_gap);
     std::vector<std::size_t> chosen;
     for (const auto& [d, j] : close) {
       bool apart = true;
@@ -182,18 +233,43 @@ class LoopFinder {
     // The map holds the scans up to the last rebuild point at least min_gap before k.
     const std::size_t end = (k - o_.min_gap) / o_.relocalize_rebuild * o_.relocalize_rebuild;
     if (end < o_.relocalize_rebuild) return;
-    if (localizer_end_ != end) {  // 0 (never built) is below any end
-      localizer_.reset();
+    // The old map around the estimate (LoopClosureOptions::relocalize_max_gate), of a bounded number
+    // of scans: the most recent relocalize_cell_scans of each cell. Rebuilt when the estimate has
+    // moved or the old scans have grown by a rebuild step, so each build and each localization cost
+    // what a bounded area holds, however long the log and however often the place was visited.
+    const Vec2 at = poses_[k].translation();
+    const double gate =
+        std::min(o_.relocalize_max_gate, o_.max_correction + o_.drift_per_metre * (path_[k] - path_[0]));
+    if (!localizer_built_ || localizer_end_ != end || (at - localizer_centre_).norm() > o_.relocalize_reuse) {
+      localizer_built_ = true;
       localizer_end_ = end;
+      localizer_centre_ = at;
+      localizer_.reset();
+      std::vector<std::size_t> chosen;
+      {
+        std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
+        for (const auto& dj : grid_.within(at, gate + o_.relocalize_reuse, end)) {
+          const Vec2 p = poses_[dj.second].translation();
+          const auto cx = static_cast<long>(std::floor(p.x() / o_.relocalize_cell));
+          const auto cy = static_cast<long>(std::floor(p.y() / o_.relocalize_cell));
+          cells[static_cast<std::int64_t>((static_cast<std::uint64_t>(cx) << 32) ^ (static_cast<std::uint64_t>(cy) & 0xffffffffu))]
+              .push_back(dj.second);
+        }
+        for (auto& [key, scans] : cells) {
+          std::sort(scans.begin(), scans.end(), std::greater<>());
+          for (std::size_t i = 0; i < scans.size() && i < o_.relocalize_cell_scans; ++i) chosen.push_back(scans[i]);
+        }
+        std::sort(chosen.begin(), chosen.end());  // the map does not depend on the hash order
+      }
       std::vector<Segment> world;
-      for (std::size_t j = 0; j <= end; ++j)
+      for (std::size_t j : chosen)
         for (const Segment& s : in_.maps[j].segments) world.push_back(s.transformed(poses_[j]));
       LocalizerOptions lo = o_.localizer;
       lo.threads = threads_;
       try {
-        localizer_ = std::make_unique<VotingLocalizer>(mergeSegments(world), lo);
+        if (!world.empty()) localizer_ = std::make_unique<VotingLocalizer>(mergeSegments(world), lo);
       } catch (const InvalidArgument&) {
-        return;  // no corner yet in the older map: no localizer until the next rebuild
+        // No corner in that part of the map: no localizer until the estimate moves or the map grows.
       }
     }
     if (!localizer_) return;
@@ -202,14 +278,9 @@ class LoopFinder {
     if (partial.segments.empty()) return;
     const LocalizationResult r = localizer_->localize(partial);
     if (!r.found) return;
-    std::size_t best_j = 0;
-    double best_d = o_.relocalize_radius;
-    bool any = false;
-    for (std::size_t j = 0; j <= end; ++j) {
-      const double d = (poses_[j].translation() - r.pose.translation()).norm();
-      if (d < best_d) best_d = d, best_j = j, any = true;
-    }
-    if (!any) return;
+    const auto nearest = grid_.within(r.pose.translation(), o_.relocalize_radius, end);
+    if (nearest.empty()) return;
+    const std::size_t best_j = nearest.front().second;
     ++tried;
     ++relocalized;
     const auto v = verify(best_j, k, poses_[best_j].inverse() * r.pose);
@@ -226,10 +297,13 @@ class LoopFinder {
   bool estimate_closed_;  // by an earlier round's loops
   std::size_t n_;
   std::vector<double> path_;  // distance travelled up to each scan, on the estimate
-  std::unique_ptr<VotingLocalizer> localizer_;
+  ScanGrid grid_;
+  std::unique_ptr<VotingLocalizer> localizer_;  // on the old scans around localizer_centre_
+  bool localizer_built_ = false;
+  std::size_t localizer_end_ = 0;
+  Vec2 localizer_centre_ = Vec2::Zero();
   static constexpr std::size_t kCached = 32;
   mutable std::deque<std::pair<std::size_t, std::unique_ptr<PointMap>>> cache_;
-  std::size_t localizer_end_ = 0;
 };
 
 PoseGraphResult optimizeGraph(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
@@ -327,11 +401,12 @@ std::size_t takeAlternatives(const std::vector<std::vector<StepAlternative>>& al
 
 LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> poses, const Matcher& matcher,
                              const LoopClosureOptions& o, const PointMapOptions& pmo,
-                             const PointMatchOptions& pmatch, int threads) {
+                             const PointMatchOptions& pmatch, int threads, const LoopProgress& progress) {
   o.validate();
   LoopClosureResult out;
   const std::size_t n = poses.size();
   out.poses = poses;
+  out.end_seconds.assign(n, 0.0);
   if (n < o.min_gap + 2) return out;
   // The sequential edges, as integrated: a fallback is a guess and weighs less.
   std::vector<CovarianceEdge> sequential;
@@ -348,11 +423,17 @@ LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> pose
       e.covariance = diagonal(o.sequential_sigma_translation, o.sequential_sigma_rotation);
     sequential.push_back(e);
   }
+  std::size_t done = 0;  // loop ends visited, all rounds
   for (int round = 0; round < o.rounds; ++round) {
     LoopFinder finder(in, poses, matcher, o, pmo, pmatch, threads, round > 0 && !out.loop_edges.empty());
+    const std::size_t total = done + finder.ends();
+    const auto step = [&] {
+      if (progress) progress(++done, total);
+    };
     // Relocalization finds the loops the drift hid; once they have pulled the estimate together, the
     // later rounds find the rest near it.
-    std::vector<CovarianceEdge> loops = finder.find(round == 0, out.tried, out.relocalized);
+    std::vector<CovarianceEdge> loops = finder.find(round == 0, out.tried, out.relocalized, step, out.end_seconds);
+    const auto graph_start = std::chrono::steady_clock::now();
     // Optimize, then drop the loops the optimized graph disagrees with (wrong loops that looked
     // right on their own: a corridor matched one door further), and optimize again without them.
     PoseGraphOptions po;
@@ -374,11 +455,15 @@ LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> pose
     }
     // The last pass dropped loops: the estimate must not keep their pull.
     if (!stable && !loops.empty()) optimized = optimize(sequential, loops, poses, po);
+    out.graph_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - graph_start).count();
     if (loops.empty()) break;  // the previous round's estimate and loops stand
     out.loop_edges = loops;
     poses = optimized;
   }
+  const auto alternatives_start = std::chrono::steady_clock::now();
   if (in.alternatives) out.alternatives_taken = takeAlternatives(*in.alternatives, o, sequential, out.loop_edges, poses, threads);
+  out.graph_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - alternatives_start).count();
+  if (progress) progress(done, done);
   out.poses = poses;
   return out;
 }

@@ -14,6 +14,7 @@
 // confident loops closed already predicts it. Loops the optimized graph still disagrees with are
 // dropped and the graph is optimized again without them.
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "engine/matching/matcher.h"
@@ -43,6 +44,18 @@ struct LoopClosureOptions {
   std::size_t relocalize_half = 1;
   std::size_t relocalize_rebuild = 50;
   double relocalize_radius = 2.0;
+  // Bounded cost: a relocalization searches only the old scans within the gate of the estimate,
+  // max_correction + drift_per_metre * (path length since the first scan), at most
+  // relocalize_max_gate metres (the drift model's bound on how far the estimate can be from the
+  // place; the cap is what keeps the cost per scan flat on a long log), and of those only the most
+  // recent relocalize_cell_scans of each relocalize_cell-metre square of scan positions (a place
+  // visited eight times is in the map once, not eight times). A localizer is reused while the
+  // estimate stays within relocalize_reuse metres of where it was built (its scans are those within
+  // gate + reuse) and no rebuild step has passed.
+  double relocalize_max_gate = 15.0;
+  double relocalize_reuse = 3.0;
+  double relocalize_cell = 2.0;
+  std::size_t relocalize_cell_scans = 3;
   LocalizerOptions localizer;  // threads: the integration's
   // Verification on the returns of the older scans j - submap_half .. j + submap_half: at least
   // `min_point_inliers` of the new scan's returns agree (PointMatchOptions::inlier_distance), at
@@ -106,12 +119,15 @@ struct StepAlternative {
 struct LoopClosureInput {
   const std::vector<PartialMap>& maps;     // per scan, own frame
   const std::vector<ScanPoints>& points;   // per scan, own frame
-  const std::vector<bool>& fallback;       // per scan: the sequential step kept its prior
+  const std::vector<bool>& fallback;       // per scan: the sequential step is a guess (kept or leaned on its prior)
   const std::vector<Eigen::Matrix3d>& step_hessian;  // per scan: IntegrationResult::step_hessian
   // Per scan k > 0, or none: other placements of scan k in scan k-1's frame
   // (IntegrationResult::step_alternatives).
   const std::vector<std::vector<StepAlternative>>* alternatives = nullptr;
 };
+
+// Progress of the loop search: (loop ends done, loop ends in all rounds so far and the next).
+using LoopProgress = std::function<void(std::size_t, std::size_t)>;
 
 struct LoopClosureResult {
   std::vector<Pose2> poses;          // optimized (the input poses when no loop survived)
@@ -119,13 +135,18 @@ struct LoopClosureResult {
   std::size_t tried = 0;             // candidates verified
   std::size_t relocalized = 0;       // of which proposed by relocalization
   std::size_t alternatives_taken = 0;  // steps moved to an alternative placement
+  // Cost: per scan, the time spent on it as a loop end (all rounds); the pose-graph optimizations
+  // (and alternative trials), which are over the whole graph.
+  std::vector<double> end_seconds;
+  double graph_seconds = 0.0;
 };
 
 // Closes loops over `poses` (world frame, one per scan). `matcher` integrates the candidates' segment
 // maps; `threads` is given to the localizer and the pose graph.
 LoopClosureResult closeLoops(const LoopClosureInput& input, std::vector<Pose2> poses, const Matcher& matcher,
                              const LoopClosureOptions& options, const PointMapOptions& point_map,
-                             const PointMatchOptions& point_match, int threads);
+                             const PointMatchOptions& point_match, int threads,
+                             const LoopProgress& progress = {});
 
 // How a verified loop candidate's returns judge it: at least min_point_inliers agree and at most
 // max_free_conflict contradict (confident), or within the marginal bounds (marginal), or neither.

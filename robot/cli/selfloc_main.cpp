@@ -517,19 +517,36 @@ int runIntegrate(const Args& a) {
   if (a.maybe("local-map")) cfg.integrate.local_map_scans = static_cast<std::size_t>(intOption(a, "local-map", 1, 1000));
   const IntegrateOptions& o = cfg.integrate;
   std::unique_ptr<ProgressBar> progress;
-  const IntegrationResult r = integrateLog(log, o, [&](std::size_t done, std::size_t total) {
-    if (!progress) progress = std::make_unique<ProgressBar>("scans", total);
-    progress->update(done);
-  }, cfg.extraction);
+  std::unique_ptr<ProgressBar> loop_progress;
+  std::size_t loop_total = 0;
+  const IntegrationResult r = integrateLog(
+      log, o,
+      [&](std::size_t done, std::size_t total) {
+        if (!progress) progress = std::make_unique<ProgressBar>("scans", total);
+        progress->update(done);
+      },
+      cfg.extraction,
+      [&](std::size_t done, std::size_t total) {
+        // The loop search after the last scan: its own bar, anew for each round (the total grows by
+        // the round's loop ends).
+        progress.reset();
+        if (!loop_progress || total != loop_total) {
+          loop_progress.reset();
+          loop_progress = std::make_unique<ProgressBar>("loop ends", total);
+          loop_total = total;
+        }
+        loop_progress->update(std::min(done, total));
+      });
   progress.reset();
+  loop_progress.reset();
   // Corrected Radish logs and selfloc's simulated logs carry the reference pose on every FLASER line.
   IntegrationReport report = reportOf(log, r, o.use_odometry && r.odometry_intervals > 0, true);
   report.loop_closure = o.loop_closure;
   const std::string png = writeIntegrationOutputs(log, r, report, a.get("out"), cfg.segment_map, cfg.vote_grid,
                                                   {{"config.yaml", config::configurationYaml(cfg)}});
-  std::printf("integrated %zu scans in %.2f s (%.0f scans/s), %zu fallback(s), odometry %s, ",
+  std::printf("integrated %zu scans in %.2f s (%.0f scans/s), %zu fallback(s), %zu anchored, odometry %s, ",
               report.scans, report.seconds, report.seconds > 0 ? report.scans / report.seconds : 0.0,
-              report.fallbacks, report.odometry ? "used" : "not used");
+              report.fallbacks, report.anchored_steps, report.odometry ? "used" : "not used");
   if (o.loop_closure)
     std::printf("%zu loop edge(s) of %zu tried\n", r.loops, r.loops_tried);
   else

@@ -177,6 +177,10 @@ integrate:
     relocalize_half: 1  # scans either side in the query
     relocalize_rebuild: 50  # scans between rebuilds of the old map
     relocalize_radius: 2.0  # m
+    relocalize_max_gate: 15.0  # m: the part of the old map searched, around the estimate
+    relocalize_reuse: 3.0  # m: a localizer serves while the estimate stays this near
+    relocalize_cell: 2.0  # m: square of scan positions
+    relocalize_cell_scans: 3  # most recent scans of each square in the old map
     localizer:
       map_corners:
         vertex_tolerance: 1.5  # m: two segments whose lines cross within this of both make a corner
@@ -303,6 +307,12 @@ integrate:
   search_motion_weight_translation: 0.03  # per m
   search_guess_margin: 0.05
   search_trigger_inliers: 0.9
+  anchored_min_inliers: 0.0  # odometry-anchored refinement before a fallback (0: never)
+  anchored_max_shift: 0.3  # m: the most it may move the odometry
+  anchored_max_rotation_deg: 15.0  # deg
+  anchored_weak: false  # weigh anchored steps like fallbacks in the pose graph
+  guess_sigma_translation: 0.0  # m: last motion as a prior of the hypotheses (0: none)
+  guess_sigma_rotation_deg: 20.0  # deg
   search_restart_offset: 0.2  # m
   search_restart_rotation_deg: 2.8647889757  # deg
   alternative_margin: 0.12

@@ -200,6 +200,10 @@ template <class V> void fields(V& v, LoopClosureOptions& o) {
   v.field("relocalize_half", o.relocalize_half, "scans either side in the query");
   v.field("relocalize_rebuild", o.relocalize_rebuild, "scans between rebuilds of the old map");
   v.field("relocalize_radius", o.relocalize_radius, "m");
+  v.field("relocalize_max_gate", o.relocalize_max_gate, "m: the part of the old map searched, around the estimate");
+  v.field("relocalize_reuse", o.relocalize_reuse, "m: a localizer serves while the estimate stays this near");
+  v.field("relocalize_cell", o.relocalize_cell, "m: square of scan positions");
+  v.field("relocalize_cell_scans", o.relocalize_cell_scans, "most recent scans of each square in the old map");
   v.section("localizer", o.localizer);
   v.field("submap_half", o.submap_half, "");
   v.field("min_point_inliers", o.min_point_inliers, "");
@@ -262,6 +266,12 @@ template <class V> void fields(V& v, IntegrateOptions& o) {
   v.field("search_motion_weight_translation", o.search_motion_weight_translation, "per m");
   v.field("search_guess_margin", o.search_guess_margin, "");
   v.field("search_trigger_inliers", o.search_trigger_inliers, "");
+  v.field("anchored_min_inliers", o.anchored_min_inliers, "odometry-anchored refinement before a fallback (0: never)");
+  v.field("anchored_max_shift", o.anchored_max_shift, "m: the most it may move the odometry");
+  v.field("anchored_max_rotation_deg", o.anchored_max_rotation_deg, "deg");
+  v.field("anchored_weak", o.anchored_weak, "weigh anchored steps like fallbacks in the pose graph");
+  v.field("guess_sigma_translation", o.guess_sigma_translation, "m: last motion as a prior of the hypotheses (0: none)");
+  v.field("guess_sigma_rotation_deg", o.guess_sigma_rotation_deg, "deg");
   v.field("search_restart_offset", o.search_restart_offset, "m");
   v.field("search_restart_rotation_deg", o.search_restart_rotation_deg, "deg");
   v.field("alternative_margin", o.alternative_margin, "");

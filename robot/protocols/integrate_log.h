@@ -12,6 +12,7 @@ namespace selfloc {
 
 IntegrationResult integrateLog(const laser::CarmenLog& log, const IntegrateOptions& options,
                                const std::function<void(std::size_t, std::size_t)>& progress = {},
-                               const laser::SegmentExtractionOptions& extraction = {});
+                               const laser::SegmentExtractionOptions& extraction = {},
+                               const LoopProgress& loop_progress = {});
 
 }  // namespace selfloc

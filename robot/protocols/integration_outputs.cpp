@@ -43,6 +43,15 @@ IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult&
   r.odometry_intervals = result.odometry_intervals;
   r.searched_steps = result.searched;
   r.alternatives_taken = result.alternatives_taken;
+  r.graph_seconds = result.graph_seconds;
+  r.anchored_steps = result.anchored;
+  if (const std::size_t n = result.scan_seconds.size(); n > 0) {
+    const std::size_t m = std::min<std::size_t>(1000, n);
+    double first = 0, last = 0;
+    for (std::size_t k = 0; k < m; ++k) first += result.scan_seconds[k], last += result.scan_seconds[n - 1 - k];
+    r.scan_ms_first = 1e3 * first / static_cast<double>(m);
+    r.scan_ms_last = 1e3 * last / static_cast<double>(m);
+  }
   if (has_reference && r.scans >= 2) {
     const std::vector<double> stamps = scanStamps(log);
     Trajectory est;
@@ -72,8 +81,12 @@ std::string reportJson(const IntegrationReport& r) {
       .field("intervals", r.scans > 0 ? r.scans - 1 : 0)
       .field("searched_steps", r.searched_steps)
       .field("alternatives_taken", r.alternatives_taken)
+      .field("anchored_steps", r.anchored_steps)
       .field("loop_closure", r.loop_closure)
-      .field("loop_edges", r.loops);
+      .field("loop_edges", r.loops)
+      .field("scan_ms_first_1000", r.scan_ms_first)
+      .field("scan_ms_last_1000", r.scan_ms_last)
+      .field("graph_seconds", r.graph_seconds);
   if (r.errors) writeErrorFields(w, *r.errors);
   if (r.map_free_iou) w.field("map_free_iou", *r.map_free_iou);
   if (r.map_raw_segments) w.field("map_raw_segments", *r.map_raw_segments);

@@ -35,6 +35,7 @@ struct IntegrationReport {
   std::size_t odometry_intervals = 0;
   std::size_t searched_steps = 0;
   std::size_t alternatives_taken = 0;  // searched steps loop closure moved to another placement
+  std::size_t anchored_steps = 0;      // placed by the odometry-anchored refinement (IntegrateOptions::anchored_min_inliers)
   bool loop_closure = false;
   std::size_t loops = 0;
   std::optional<AlignedErrors> errors;  // when the log has reference poses (P3)
@@ -47,6 +48,11 @@ struct IntegrationReport {
   std::optional<std::size_t> map_raw_segments;
   std::optional<std::size_t> map_segments;
   std::optional<double> map_merge_seconds;
+  // Cost per scan (IntegrationResult::scan_seconds): the mean over the first and the last
+  // min(1000, scans) scans, milliseconds; and the pose-graph optimizations' seconds. On a log made
+  // longer (scripts/long_log.py) the two means show how the cost per scan grows with the log.
+  double scan_ms_first = 0.0, scan_ms_last = 0.0;
+  double graph_seconds = 0.0;
 };
 
 IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult& result,
