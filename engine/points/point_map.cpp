@@ -324,9 +324,11 @@ std::vector<PoseCandidate> searchScanOnMap(const PointMap& map, const ScanPoints
       const long ixa = std::max(0L, -bx), ixb = std::min(S - 1, nx - 1 - bx);
       if (ixa > ixb) continue;
       for (long iy = std::max(0L, -by); iy <= std::min(S - 1, ny - 1 - by); ++iy) {
-        const float* row = &L[static_cast<std::size_t>((by + iy) * nx + bx)];
+        // The grid row itself, indexed from bx + ix >= 0: a pointer to bx (< 0 near the left edge)
+        // would point before the array.
+        const float* row = L.data() + (by + iy) * nx;
         float* sr = &score[static_cast<std::size_t>(iy * S)];
-        for (long ix = ixa; ix <= ixb; ++ix) sr[ix] += row[ix];
+        for (long ix = ixa; ix <= ixb; ++ix) sr[ix] += row[bx + ix];
       }
     }
     for (std::size_t pick = 0; pick < o.per_rotation; ++pick) {
