@@ -42,6 +42,7 @@
 #include <vector>
 
 #include "bench_log.h"
+#include "robot/io/machine_info.h"
 #include "robot/protocols/pairs_protocol.h"
 #include "engine/matching/candidates.h"
 #include "engine/matching/corner.h"
@@ -178,17 +179,6 @@ class CapturingReporter : public benchmark::ConsoleReporter {
   }
 };
 
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  return "unknown";
-}
-
 std::vector<int> threadCounts(unsigned hw) {
   std::vector<int> t{1, 2};
   if (hw > 2) {
@@ -222,7 +212,7 @@ int main(int argc, char** argv) {
       std::to_string(TBB_VERSION_MAJOR) + "." + std::to_string(TBB_VERSION_MINOR);
 
   std::printf("evaluation_bench: protocol P4, transformation-evaluation kernel\n");
-  std::printf("machine: %s, %u hardware threads\n", cpuModel().c_str(), hw);
+  std::printf("machine: %s, %u hardware threads\n", selfloc::cpuModel().c_str(), hw);
   std::printf("thread counts: %s\n", thread_list.c_str());
   std::printf("oneTBB: %s\n", tbb_version.c_str());
 
@@ -253,7 +243,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  benchmark::AddCustomContext("cpu_model", cpuModel());
+  benchmark::AddCustomContext("cpu_model", selfloc::cpuModel());
   benchmark::AddCustomContext("thread_counts", thread_list);
   benchmark::AddCustomContext("onetbb", tbb_version);
   benchmark::AddCustomContext("log", path);
@@ -274,7 +264,7 @@ int main(int argc, char** argv) {
 
   // ---- summary ----
   std::printf("\n== summary (P4, transformation evaluation; %s, %u hardware threads, oneTBB %s) ==\n",
-              cpuModel().c_str(), hw, tbb_version.c_str());
+              selfloc::cpuModel().c_str(), hw, tbb_version.c_str());
   std::printf("%zu pairs, %zu candidates per pass\n", work->pairs.size(), work->total_candidates);
   const auto one = reporter.rates.find(1);
   std::printf("%8s %16s %9s %11s\n", "threads", "candidates/s", "speed-up", "efficiency");

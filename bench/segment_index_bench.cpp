@@ -60,6 +60,7 @@
 #include "engine/matching/corner.h"
 #include "engine/matching/evaluation.h"
 #include "engine/matching/matcher.h"
+#include "robot/io/machine_info.h"
 #include "robot/protocols/pairs_protocol.h"
 #include "sensors/laser/carmen_log.h"
 #include "sensors/laser/segment_extraction.h"
@@ -345,17 +346,6 @@ class CapturingReporter : public benchmark::ConsoleReporter {
   }
 };
 
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  return "unknown";
-}
-
 std::string nowUtc() {
   const std::time_t t = std::time(nullptr);
   char buf[64];
@@ -387,7 +377,7 @@ std::size_t mismatches(const Pass& a, const Pass& b, double* worst) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string cpu = cpuModel();
+  const std::string cpu = selfloc::cpuModel();
   const std::string date = nowUtc();
   // grid first: the ratios below are grid time / other time.
   const std::vector<Way> ways = {

@@ -27,6 +27,7 @@ add_library(selfloc_robot
   io/format.cpp
   io/json_writer.cpp
   io/line_reader.cpp
+  io/machine_info.cpp
   io/map_io.cpp
   io/segment_map_io.cpp
   io/svg.cpp

@@ -33,6 +33,7 @@
 #include "engine/vision/moment_image.h"
 #include "robot/cli/bench_limits.h"
 #include "robot/io/atomic_file.h"
+#include "robot/io/machine_info.h"
 #include "robot/protocols/integrate_log.h"
 #include "robot/protocols/pairs_protocol.h"
 #include "robot/protocols/relocalize_protocol.h"
@@ -72,21 +73,6 @@ double medianOf(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double loadAverage() {
-  double l[1] = {0};
-  return getloadavg(l, 1) == 1 ? l[0] : -1.0;
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos && colon + 2 <= line.size()) return line.substr(colon + 2);
-    }
-  return "unknown CPU";
-}
 
 // Every k-th element so that `want` of them cover the whole log (0: all).
 template <class T>
