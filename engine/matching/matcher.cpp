@@ -7,6 +7,7 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/partitioner.h>
 
@@ -133,13 +134,28 @@ bool near(const Pose2& a, const Pose2& b, double dt, double dr) {
   return std::hypot(a.x - b.x, a.y - b.y) < dt && std::abs(wrapAngle(a.theta - b.theta)) < dr;
 }
 
+// Runs body(begin, end) over [0, n) in `arena`, as one range when the arena has one thread. Each body
+// writes only its own slots, so what it computes does not depend on the split.
+template <class Body>
+void forRanges(tbb::task_arena& arena, std::size_t n, Body&& body) {
+  if (arena.max_concurrency() == 1 || n < 2) {
+    body(std::size_t{0}, n);
+    return;
+  }
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+  });
+}
+
 // The starts the point vote proposes for a weak or ambiguous winner (MatcherOptions::point_vote):
 // the peaks of a correlative search on the returns of M2 (a subsample) against those of M1 (`a`),
 // at the rotations most wall length agrees on and at the winner's heading, best first, at most
 // `point_vote_refine` of them; `peaks_found` counts every peak.
 std::vector<Pose2> pointVoteStarts(const MatcherOptions& o, const PartialMap& m1,
                                    const PartialMap& m2, const PointSet& a, double cell,
-                                   double winner_heading, std::size_t& peaks_found) {
+                                   double winner_heading, tbb::task_arena& arena,
+                                   std::size_t& peaks_found) {
   const std::size_t stride = o.point_vote_stride;
   const PointSet sub =
       sampledPoints(m2.free_space, stride, o.point_refinement.normal_neighbour_distance, cell);
@@ -149,24 +165,37 @@ std::vector<Pose2> pointVoteStarts(const MatcherOptions& o, const PartialMap& m1
   // The winner's heading too: in a corridor the segments fix the rotation and leave the position
   // along it free, so a weak winner's rotation is often right when its translation is not.
   addRotation(rotations, winner_heading, o.point_vote_bin);
+  // The rotations are searched independently: in chunks, concatenated in rotation order.
+  const std::size_t chunks =
+      std::min(rotations.size(), 2 * static_cast<std::size_t>(arena.max_concurrency()));
+  std::vector<std::vector<Candidate>> chunk_peaks(chunks);
+  forRanges(arena, chunks, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const std::vector<double> part(rotations.begin() + static_cast<std::ptrdiff_t>(c * rotations.size() / chunks),
+                                     rotations.begin() + static_cast<std::ptrdiff_t>((c + 1) * rotations.size() / chunks));
+      std::vector<double> votes;
+      pointVoteCandidates(a.points(), sub.points(), part, o.point_vote_search, chunk_peaks[c], votes);
+    }
+  });
   std::vector<Candidate> peaks;
-  std::vector<double> votes;
-  pointVoteCandidates(a.points(), sub.points(), rotations, o.point_vote_search, peaks, votes);
+  for (const auto& part : chunk_peaks) peaks.insert(peaks.end(), part.begin(), part.end());
   // The correlation sees only agreement: a shift that lays a long wall along a long wall gathers
   // many votes even where it puts other returns into space the other scan saw empty. The peaks
   // are ranked by the point part of the refined score instead, on the voting subsample.
-  std::vector<std::pair<double, std::size_t>> ranked;  // (-score, peak): ascending = best first
+  std::vector<std::pair<double, std::size_t>> ranked(peaks.size());  // (-score, peak): ascending = best first
   const SensorReturns returns1 = sensorReturns(m1.free_space, stride);
   const SensorReturns returns2 = sensorReturns(m2.free_space, stride);
-  for (std::size_t k = 0; k < peaks.size(); ++k) {
-    const Pose2& T = peaks[k].T_1_2;
-    const double margin = o.free_space_margin;
-    const double agree = static_cast<double>(stride * pointInliers(a, sub, T, o.point_score_distance));
-    const double contradict =
-        static_cast<double>(pointConflict(m1.free_space, returns2, T, margin) +
-                            pointConflict(m2.free_space, returns1, T.inverse(), margin));
-    ranked.push_back({-(o.point_score_weight * agree - o.point_conflict_weight * contradict), k});
-  }
+  forRanges(arena, peaks.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const Pose2& T = peaks[k].T_1_2;
+      const double margin = o.free_space_margin;
+      const double agree = static_cast<double>(stride * pointInliers(a, sub, T, o.point_score_distance));
+      const double contradict =
+          static_cast<double>(pointConflict(m1.free_space, returns2, T, margin) +
+                              pointConflict(m2.free_space, returns1, T.inverse(), margin));
+      ranked[k] = {-(o.point_score_weight * agree - o.point_conflict_weight * contradict), k};
+    }
+  });
   std::sort(ranked.begin(), ranked.end());
   // Refined on the returns: the segments of such a pair are what misled the corner candidates,
   // and on them a peak a decimetre off slides along its walls. Not deduplicated against the corner
@@ -183,19 +212,26 @@ std::vector<Pose2> pointVoteStarts(const MatcherOptions& o, const PartialMap& m1
 // reach of the segment pose (`matched`: there is one) and the prior's gate; with a prior, the prior
 // polished competes, by the returns that agree.
 Pose2 polishOnPoints(const MatcherOptions& o, const PointSet& a, const PointSet& b,
-                     const Pose2& winner, bool matched, const std::optional<Prior>& prior) {
+                     const Pose2& winner, bool matched, const std::optional<Prior>& prior,
+                     tbb::task_arena& arena) {
   auto inPrior = [&](const Pose2& T) {
     return !prior || near(T, prior->T_1_2, prior->max_translation, prior->max_rotation);
   };
+  // The winner's polish and the prior's are independent: both at once.
+  PointRefineResult pr, pp;
+  forRanges(arena, 2, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      if (k == 0 && matched)
+        pr = refineOnPoints(a, b, winner, prior ? o.point_refinement : o.prior_free_polish);
+      if (k == 1 && prior) pp = refineOnPoints(a, b, prior->T_1_2, o.point_refinement);
+    }
+  });
   Pose2 T = winner;
   if (matched) {
-    const PointRefineResult pr =
-        refineOnPoints(a, b, T, prior ? o.point_refinement : o.prior_free_polish);
     const double shift = prior ? o.point_refine_max_shift : o.prior_free_polish_max_shift;
     if (pr.ok && inPrior(pr.T_1_2) && near(pr.T_1_2, T, shift, shift / 10)) T = pr.T_1_2;
   }
   if (prior) {
-    const PointRefineResult pp = refineOnPoints(a, b, prior->T_1_2, o.point_refinement);
     if (pp.ok && inPrior(pp.T_1_2) &&
         pointInliers(a, b, pp.T_1_2, o.point_inlier_distance) >
             pointInliers(a, b, T, o.point_inlier_distance))
@@ -432,45 +468,70 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
     conflict1 = sensorReturns(m1.free_space, options_.point_conflict_stride);
     conflict2 = sensorReturns(m2.free_space, options_.point_conflict_stride);
   }
-  EvaluationScratch scratch;
   double best_score = -1e300, best_measure = 0;
-  // Refines T0 on the segments (or, `on_points`, on the returns), scores it, keeps the best.
-  std::vector<std::pair<double, Pose2>> scored;  // every refined candidate: score, pose
-  auto consider = [&](const Pose2& T0, bool on_points) {
+  struct Refined {
     Pose2 T;
+    double measure = 0, conflict = 0, score = 0;
+  };
+  // Refines T0 on the segments (or, `on_points`, on the returns) and scores it.
+  auto refineAndScore = [&](const Pose2& T0, bool on_points, EvaluationScratch& scratch) {
+    Refined r;
     if (on_points) {
       const PointRefineResult pr = refineOnPoints(*pa, *pb, T0, po);
-      T = pr.ok ? pr.T_1_2 : T0;
+      r.T = pr.ok ? pr.T_1_2 : T0;
     } else {
-      T = refineTransform(index, s2, T0, refine, scratch).T_1_2;
+      r.T = refineTransform(index, s2, T0, refine, scratch).T_1_2;
     }
-    if (prior && !near(T, prior->T_1_2, prior->max_translation, prior->max_rotation)) T = T0;
-    const double m = measureTransform(index, s2, T, options_.final_test, scratch);
-    const double conflict =
+    if (prior && !near(r.T, prior->T_1_2, prior->max_translation, prior->max_rotation)) r.T = T0;
+    const Pose2& T = r.T;
+    r.measure = measureTransform(index, s2, T, options_.final_test, scratch);
+    r.conflict =
         freeSpaceConflict(m1.free_space, s2, T, options_.free_space_margin, options_.free_space_step) +
         freeSpaceConflict(m2.free_space, s1, T.inverse(), options_.free_space_margin,
                           options_.free_space_step);
-    double score = m - options_.free_space_weight * conflict;
+    r.score = r.measure - options_.free_space_weight * r.conflict;
     if (point_score) {
       const std::size_t agree =
           options_.point_score_gate > 0
               ? surfaceInliers(*pa, *pb, T, options_.point_score_gate, options_.point_score_distance)
               : pointInliers(*pa, *pb, T, options_.point_score_distance);
-      score += options_.point_score_weight * static_cast<double>(agree);
+      r.score += options_.point_score_weight * static_cast<double>(agree);
       const double margin = options_.free_space_margin;
-      score -= options_.point_conflict_weight *
-               static_cast<double>(pointConflict(m1.free_space, conflict2, T, margin) +
-                                   pointConflict(m2.free_space, conflict1, T.inverse(), margin));
+      r.score -= options_.point_conflict_weight *
+                 static_cast<double>(pointConflict(m1.free_space, conflict2, T, margin) +
+                                     pointConflict(m2.free_space, conflict1, T.inverse(), margin));
     }
     if (prior) {
       const PoseError d = poseError(prior->T_1_2, T);
-      score -= prior->weight * (d.trans + d.rot);
+      r.score -= prior->weight * (d.trans + d.rot);
     }
-    ++result.candidates_refined;
-    scored.push_back({score, T});
-    if (score > best_score) best_score = score, best_measure = m, result.T_1_2 = T, result.conflict = conflict;
+    return r;
   };
-  for (std::size_t k : distinct) consider(candidates[k].T_1_2, false);
+  // The starts are refined independently, in the matcher's arena, and folded in start order: the
+  // winner (the first best score) is the serial one at every thread count. Refining the few distinct
+  // starts is most of a match's time after the evaluation, so running it serially kept a whole `pairs`
+  // run near 1.1x at 2 threads (docs/bench.md).
+  std::vector<std::pair<double, Pose2>> scored;  // every refined candidate: score, pose
+  auto consider = [&](const std::vector<Pose2>& starts, bool on_points) {
+    std::vector<Refined> refined(starts.size());
+    auto run = [&](std::size_t begin, std::size_t end, EvaluationScratch& scratch) {
+      for (std::size_t k = begin; k < end; ++k) refined[k] = refineAndScore(starts[k], on_points, scratch);
+    };
+    forRanges(*arena_, starts.size(),
+              [&](std::size_t begin, std::size_t end) { run(begin, end, scratch_->local()); });
+    for (const Refined& r : refined) {
+      ++result.candidates_refined;
+      scored.push_back({r.score, r.T});
+      if (r.score > best_score)
+        best_score = r.score, best_measure = r.measure, result.T_1_2 = r.T, result.conflict = r.conflict;
+    }
+  };
+  {
+    std::vector<Pose2> starts;
+    starts.reserve(distinct.size());
+    for (std::size_t k : distinct) starts.push_back(candidates[k].T_1_2);
+    consider(starts, false);
+  }
 
   // Weak or ambiguous winners also try the peaks of a correlative search on the returns (point_vote).
   // Both tests are fractions of what a perfect overlap would score (all of the shorter map's length
@@ -490,17 +551,16 @@ MatchResult Matcher::match(const PartialMap& m1, const PartialMap& m2,
       (best_score < options_.point_vote_below * perfect ||
        runnerUp() > best_score - options_.point_vote_ambiguity * perfect)) {
     std::size_t peaks = 0;
-    for (const Pose2& T : pointVoteStarts(options_, m1, m2, *pa, cell, result.T_1_2.theta, peaks))
-      consider(T, true);
+    consider(pointVoteStarts(options_, m1, m2, *pa, cell, result.T_1_2.theta, *arena_, peaks), true);
     result.candidates_generated += peaks;
   }
   // Without a segment match, T_1_2 is still the prior (or identity): with a prior, the points alone
   // may find the pose, so the polish runs whenever there is something to start from.
   if (options_.point_refine && (best_measure > 0 || prior) && points) {
-    const Pose2 T = polishOnPoints(options_, *pa, *pb, result.T_1_2, best_measure > 0, prior);
+    const Pose2 T = polishOnPoints(options_, *pa, *pb, result.T_1_2, best_measure > 0, prior, *arena_);
     if (T.x != result.T_1_2.x || T.y != result.T_1_2.y || T.theta != result.T_1_2.theta) {
       result.T_1_2 = T;
-      best_measure = measureTransform(index, s2, T, options_.final_test, scratch);
+      best_measure = measureTransform(index, s2, T, options_.final_test, scratch_->local());
     }
   }
   result.measure = best_measure;

@@ -418,5 +418,48 @@ TEST_F(RunPairsOffice, NoisyPriorDrawsDoNotDependOnTheLimit) {
   }
 }
 
+
+// The matcher refines its distinct starts, the point vote's rotations and peaks and the two polishes in
+// its arena: every pair's estimate, measure and candidate counts must be the 1-thread ones, bit for
+// bit, at 2, 3 and 8 threads, with and without a prior, on runs where the point vote does run.
+TEST_F(RunPairsOffice, EveryMatchIsIdenticalAtEveryThreadCount) {
+  std::size_t voted = 0;
+  for (PriorKind prior : {PriorKind::None, PriorKind::Noisy}) {
+    PairsOptions o;
+    o.prior = prior;
+    o.limit = 60;
+    o.threads = 1;
+    const PairsReport serial = runPairs(*log_, o);
+    ASSERT_EQ(serial.outcomes.size(), 60u);
+    for (int t : {2, 3, 8}) {
+      o.threads = t;
+      const PairsReport r = runPairs(*log_, o);
+      ASSERT_EQ(r.outcomes.size(), serial.outcomes.size());
+      for (std::size_t k = 0; k < r.outcomes.size(); ++k) {
+        const PairOutcome& a = serial.outcomes[k];
+        const PairOutcome& b = r.outcomes[k];
+        EXPECT_EQ(a.estimate.x, b.estimate.x) << t << " threads, pair " << k;
+        EXPECT_EQ(a.estimate.y, b.estimate.y) << t << " threads, pair " << k;
+        EXPECT_EQ(a.estimate.theta, b.estimate.theta) << t << " threads, pair " << k;
+        EXPECT_EQ(a.measure, b.measure) << t << " threads, pair " << k;
+        EXPECT_EQ(a.candidates, b.candidates) << t << " threads, pair " << k;
+      }
+    }
+  }
+  // The point vote (extra refined starts beyond the distinct corner and segment-end ones) ran on some
+  // of these pairs, so its parallel paths were compared too.
+  const MatcherOptions mo;
+  const Matcher matcher(mo);
+  const auto pairs = pairsOf(*log_, 1.0, 50);
+  for (std::size_t k = 0; k < std::min<std::size_t>(pairs.size(), 60); ++k) {
+    const auto [i, j] = pairs[k];
+    const PartialMap m1 = laser::extractPartialMap(log_->scans[i].scan, {});
+    const PartialMap m2 = laser::extractPartialMap(log_->scans[j].scan, {});
+    const MatchResult r = matcher.match(m1, m2, std::nullopt);
+    if (r.candidates_refined > mo.refine_top + mo.segment_end_refine) ++voted;
+  }
+  EXPECT_GT(voted, 0u);
+}
+
 }  // namespace
 }  // namespace selfloc::test
