@@ -51,8 +51,12 @@ int parseServeArguments(int argc, char** argv, ServeArguments& out) {
       ->capture_default_str();
   bool sync = false;
   app.add_flag("--sync-relocalize", sync,
-               "a frame that needs relocalizing waits for it (default: answered LOST at once, the\n"
+               "a frame that needs relocalizing waits for it (default: it waits only when no other\n"
+               "relocalization is queued or running; otherwise it is answered LOST at once, the\n"
                "relocalization runs in the background and the first frame tracked from it says RELOCALIZED)");
+  bool never_wait = false;
+  app.add_flag("--background-relocalize", never_wait,
+               "never wait for a relocalization, even when the relocalization threads are idle");
   app.add_option("--name", name, "the map's name frames may give (Frame.map); default: the file's stem");
   app.add_option("--max-frame-bytes", o.max_frame_bytes, "larger frames are answered INVALID_ARGUMENT")
       ->capture_default_str();
@@ -88,6 +92,7 @@ int parseServeArguments(int argc, char** argv, ServeArguments& out) {
   // its own: oneTBB's workers would compete with tracking at full priority.
   o.map.localizer.threads = o.relocalize_threads;
   o.relocalize_async = !sync;
+  o.relocalize_wait_when_idle = !never_wait;
   if (name.empty()) name = std::filesystem::path(map_path).stem().string();
   return -1;
 }

@@ -50,6 +50,11 @@ class FramePool {
   }
   ~FramePool() { stop(); }
   int size() const { return static_cast<int>(workers_.size()); }
+  // Nothing queued and no worker running a task.
+  bool idle() const {
+    std::lock_guard lock(mu_);
+    return queue_.empty() && running_ == 0;
+  }
   void submit(std::function<void()> f) {
     {
       std::lock_guard lock(mu_);
@@ -78,11 +83,15 @@ class FramePool {
         if (queue_.empty()) return;
         f = std::move(queue_.front());
         queue_.pop_front();
+        ++running_;
       }
       f();
+      std::lock_guard lock(mu_);
+      --running_;
     }
   }
-  std::mutex mu_;
+  mutable std::mutex mu_;
+  int running_ = 0;
   std::condition_variable cv_;
   std::deque<std::function<void()>> queue_;
   bool stopping_ = false;
@@ -158,7 +167,7 @@ struct LocalizationServer::Impl {
       out->set_sequence(f->sequence());
       try {
         SessionFrame sf = fromProto(*f, name, options.max_rays);
-        if (session && relocalize_later && options.relocalize_async) {
+        if (session && relocalize_later && options.relocalize_async && !waitForRelocalization(background)) {
           answerAsync(*session, sf, background, out);
         } else if (session && relocalize_later) {
           if (auto e = session->track(sf)) {
@@ -181,6 +190,19 @@ struct LocalizationServer::Impl {
       }
     }
     record(out, received);
+  }
+
+  // Whether a stream's frame that may need a relocalization waits for it (as with relocalize_async
+  // false) although the server relocalizes in the background: when the relocalization threads have
+  // nothing to do, waiting delays no other robot, and the fix then comes on the frame that completes
+  // the relocalization's scans (frame 2 of a robot that starts) instead of one or more frames later.
+  bool waitForRelocalization(const std::shared_ptr<Background>& bg) const {
+    if (!options.relocalize_wait_when_idle || !bg) return false;
+    {
+      std::lock_guard lock(bg->mu);
+      if (bg->running || bg->ready) return false;  // this stream's background job comes first
+    }
+    return relocalize_pool.idle();
   }
 
   // Tracks the frame, or answers it LOST and starts its relocalization in the background (unless one

@@ -5,9 +5,13 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <thread>
 
@@ -326,6 +330,7 @@ namespace {
 TEST(ServiceServer, BackgroundRelocalizationAnswersAtOnceThenSaysRelocalized) {
   auto options = testing::loopbackOptions();
   options.relocalize_async = true;
+  options.relocalize_wait_when_idle = false;
   LocalizationServer server(testing::officeMap(), options, "office");
   auto stub = stubFor(server);
   grpc::ClientContext ctx;
@@ -359,6 +364,81 @@ TEST(ServiceServer, BackgroundRelocalizationAnswersAtOnceThenSaysRelocalized) {
   EXPECT_EQ(relocalized, 1u);
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+
+// The default: background relocalization, but a robot alone on the server (the relocalization threads
+// idle) waits for its fix, which then comes on the frame that completes the relocalization's scans.
+TEST(ServiceServer, AnIdleServerRelocalizesOnTheThirdFrame) {
+  auto options = testing::loopbackOptions();
+  options.relocalize_async = true;
+  options.relocalize_wait_when_idle = true;
+  LocalizationServer server(testing::officeMap(), options, "office");
+  auto stub = stubFor(server);
+  grpc::ClientContext ctx;
+  setDeadline(ctx);
+  auto stream = stub->Localize(&ctx);
+  const auto& log = testing::officeLog();
+  const std::size_t min_scans = options.tracker.relocalize_min_scans;
+  for (std::size_t k = 0; k < 20; ++k) {
+    ASSERT_TRUE(stream->Write(officeFrame(k)));
+    v1::Estimate e;
+    ASSERT_TRUE(stream->Read(&e));
+    ASSERT_EQ(e.sequence(), k);
+    if (k + 1 < min_scans) {
+      EXPECT_EQ(e.kind(), v1::LOST) << k;
+      continue;
+    }
+    EXPECT_EQ(e.kind(), k + 1 == min_scans ? v1::RELOCALIZED : v1::TRACKED) << k;
+    ASSERT_TRUE(e.has_pose()) << k;
+    EXPECT_LT(std::hypot(e.pose().x() - log.scans[k].pose.x, e.pose().y() - log.scans[k].pose.y), 0.1) << k;
+  }
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+
+// A robot's process killed with SIGKILL mid-stream (no cancel, no close: the kernel drops its
+// connection): the server frees its session and keeps answering the robots that stream after it.
+TEST(ServiceServer, AClientProcessKilledMidStreamDoesNotDisturbTheOthers) {
+  const std::string binary = std::string(SELFLOC_BIN_DIR) + "/selfloc";
+  if (!std::filesystem::exists(binary)) GTEST_SKIP() << binary << " not built";
+  LocalizationServer server(testing::officeMap(), testing::loopbackOptions(), "office");
+  const std::string log = std::string(SELFLOC_DATA_DIR) + "/office.log";
+  const std::string to = server.address();
+  std::vector<std::string> args = {binary, "replay", log, "--to", to, "--hz", "20", "--robots", "2"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, binary.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  // Killed once both of its robots are streaming.
+  for (int i = 0; i < 500 && server.counts().frames < 10; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const service::ServerCounts before = server.counts();
+  EXPECT_GE(before.frames, 10u);
+  EXPECT_EQ(before.sessions_open, 2u);
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFSIGNALED(status));
+
+  service::ReplayOptions o;
+  o.target = to;
+  o.robots = 5;
+  o.frames = 12;
+  o.hz = 20;
+  const service::ReplayReport r = service::replayLog(testing::officeLog(), o);
+  EXPECT_EQ(r.frames_sent, 5u * 12u);
+  EXPECT_EQ(r.frames_answered, r.frames_sent);
+  EXPECT_EQ(r.dropped, 0u);
+  EXPECT_EQ(r.errors, 0u);
+  EXPECT_TRUE(r.stream_errors.empty()) << r.stream_errors.front();
+  EXPECT_LT(r.median_trans_err_m, 0.05);
+  for (int i = 0; i < 250 && server.counts().sessions_open > 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(server.counts().sessions_open, 0u);
+  EXPECT_EQ(server.counts().sessions_total, 7u);
 }
 
 }  // namespace
