@@ -25,7 +25,10 @@ TEST(ServiceIntel, ReplayedIntoItsIntegratedMapTheServiceHoldsTheRobot) {
   service::ServerOptions so;
   so.listen = "127.0.0.1:0";
   so.threads = 2;
-  so.relocalize_async = false;  // replayed as fast as possible: each fix on its own frame
+  // The defaults: background relocalization that waits when the relocalization thread is idle (one
+  // robot: every time), so each fix comes on its own frame.
+  ASSERT_TRUE(so.relocalize_async);
+  ASSERT_TRUE(so.relocalize_wait_when_idle);
   so.map.localizer.threads = 1;
   service::LocalizationServer server(service::loadServiceMap((dir / "map.yaml").string(), so.map), so, "intel");
 
