@@ -251,8 +251,26 @@ int runExplore(int argc, char** argv) {
   app.add_option("--seed", o.seed, "random seed (noise)")->capture_default_str();
   app.add_option("--appear", appear_s, "a box X,Y,HALF_W,HALF_H that appears once the robot has driven D m: X,Y,HW,HH@D");
   app.add_flag("--no-localization", no_loc, "dead reckoning only (no scan matching)");
+  std::string texture = sim::floorTextureName(o.floor_render.texture);
+  std::vector<std::string> low_s;
+  app.add_flag("--floor-camera", o.floor_camera,
+               "also the floor camera (section 2): calibrated at the start from rendered views of the white\n"
+               "square, its masks voted into floor_map.yaml; the planner avoids what either sensor sees");
+  app.add_option("--floor-camera-preset", o.floor_camera_preset, "camera: default, wide or tele")->capture_default_str();
+  app.add_option("--floor-texture", texture, "floor: tiles, wood, carpet, noise or speckle")->capture_default_str();
+  app.add_option("--floor-every", o.floor_camera_every_scans, "a camera frame every N scans")->capture_default_str();
+  app.add_option("--low-box", low_s, "a box X,Y,HALF_W,HALF_H below the laser's plane (only the floor camera sees it); repeatable");
   if (const int rc = parse(app, argc, argv); rc >= 0) return rc;
   o.localize = !no_loc;
+  o.floor_render.texture = sim::parseFloorTexture(texture);
+  for (const std::string& b : low_s) {
+    const auto parts = splitBox(b);
+    sim::Box box;
+    box.center = Vec2(parts[0], parts[1]);
+    box.half_w = parts[2];
+    box.half_h = parts[3];
+    o.low_boxes.push_back(box);
+  }
   const sim::FloorPlan plan = sim::readFloorPlan(plan_path);
   Vec2 start;
   if (!start_s.empty())
@@ -282,12 +300,13 @@ int runExplore(int argc, char** argv) {
   const double wall_s = msSince(t0) / 1000;
   const std::string dir = out_dir + "/";
   writeMapServer(r.map, dir + "map.yaml", dir + "map.pgm");
+  if (o.floor_camera) writeMapServer(r.floor_map, dir + "floor_map.yaml", dir + "floor_map.pgm");
   std::vector<Vec2> driven, believed;
   for (const Pose2& p : r.truth) driven.push_back(p.translation());
   for (const Pose2& p : r.estimate) believed.push_back(p.translation());
   json pj = {{"truth", pathJson(driven)}, {"estimate", pathJson(believed)}, {"last_plan", pathJson(r.last_path)}};
   writeFileAtomically(dir + "path.json", pj.dump() + "\n");
-  const OccupancyGrid grid = occupancyOf(r.map);
+  const OccupancyGrid grid = exploration::fusedOccupancy(r.map, o.floor_camera ? &r.floor_map : nullptr);
   exploration::Polyline a, b;
   a.points = believed;
   a.rgb = {30, 90, 230};
@@ -331,7 +350,13 @@ int runExplore(int argc, char** argv) {
               {"robot_width_m", o.robot_width_m},
               {"resolution_m", o.resolution_m},
               {"localization", o.localize},
-              {"plan", plan_path}};
+              {"plan", plan_path},
+              {"floor_camera", o.floor_camera}};
+  if (o.floor_camera) {
+    rep["floor_frames"] = r.floor_frames;
+    rep["floor_calib_err_m"] = r.floor_calib_err_m;
+  }
+  if (!o.low_boxes.empty()) rep["min_low_box_clearance_m"] = r.min_low_box_clearance_m;
   writeFileAtomically(dir + "report.json", rep.dump(2) + "\n");
   std::printf("explored %s: coverage %.1f%% of the reachable area, %.1f m driven, %.0f s simulated (%.1f s wall), %zu scans, "
               "%zu plans, %zu stops; ended: %s\n",
@@ -339,7 +364,12 @@ int runExplore(int argc, char** argv) {
   std::printf("pose error  max %.3f m, final %.3f m; map free-cell IoU against the true-pose map %.3f; closest approach "
               "to an obstacle %.3f m\n",
               r.max_pose_error_m, r.final_pose_error_m, r.map_free_iou, r.min_clearance_m);
-  std::printf("wrote %s{map.yaml, map.pgm, map.png, path.json, report.json}\n", dir.c_str());
+  if (o.floor_camera)
+    std::printf("floor camera: %zu frames, calibration floor error within 2 m %.4f m%s\n", r.floor_frames,
+                r.floor_calib_err_m, o.low_boxes.empty() ? "" : "");
+  if (!o.low_boxes.empty()) std::printf("closest approach to a low box %.3f m\n", r.min_low_box_clearance_m);
+  std::printf("wrote %s{map.yaml, map.pgm, map.png, path.json, report.json%s}\n", dir.c_str(),
+              o.floor_camera ? ", floor_map.yaml, floor_map.pgm" : "");
   return 0;
 }
 

@@ -3,12 +3,15 @@
 // reach, the robot explores until the whole environment is mapped).
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "engine/planning/planning_options.h"
 #include "engine/geometry/pose2.h"
 #include "engine/grid/vote_grid.h"
+#include "sensors/floorcam/floor_mapping.h"
 #include "sensors/sim/floor_plan.h"
+#include "sensors/sim/floorcam_render.h"
 
 namespace selfloc::exploration {
 
@@ -71,6 +74,33 @@ struct ExplorationOptions {
   }();
   VoteGridOptions vote_grid;  // its resolution is replaced by resolution_m
   std::vector<AppearingBox> appearing;
+  // The floor camera (paper section 2): every floor_camera_every_scans-th scan the camera's view is
+  // rendered (sensors/sim, camera preset floor_camera_preset, floor floor_render), analyzed by the
+  // floor-camera front end with the calibration it estimates at the start from rendered views of the
+  // white square, and its mask voted into a vote grid of its own at the estimated pose. The planner
+  // and the frontiers see both grids: a cell is an obstacle when either grid says so, free when the
+  // laser's grid does, or when it has not seen the cell and the camera's has.
+  bool floor_camera = false;
+  std::string floor_camera_preset = "default";
+  std::size_t floor_camera_every_scans = 2;
+  sim::FloorRenderOptions floor_render = [] {
+    sim::FloorRenderOptions r;
+    r.supersampling = 1;  // a frame every other scan: the simulation's cost, not the camera's
+    return r;
+  }();
+  // Only the near floor is voted, and only obstacles 9 pixels wide or more (tiles' grout lines near
+  // the camera are thinner, boxes and walls at 1.5 m far wider). At the top rows of a frame (2-3 m ahead) a fine texture seen at a
+  // grazing angle is sometimes taken for an obstacle, at a fixed distance from the robot, and a robot
+  // that turns on the spot would draw a ring of such obstacles round itself.
+  floorcam::FloorMappingOptions floor_mapping = [] {
+    floorcam::FloorMappingOptions m;
+    m.max_range_m = 1.5;
+    m.min_obstacle_width_px = 21;
+    return m;
+  }();
+  // Obstacles below the laser's plane (a low box, a step down): the laser does not see them, the
+  // floor camera does (its renderer draws them like the plan's boxes).
+  std::vector<sim::Box> low_boxes;
   void validate() const;  // throws InvalidArgument
 };
 

@@ -18,6 +18,11 @@
 #include "engine/points/point_map.h"
 #include "robot/exploration/coverage.h"
 #include "robot/exploration/frontiers.h"
+#include "engine/vision/floor_projection.h"
+#include "sensors/floorcam/calibration.h"
+#include "sensors/floorcam/floor_analysis.h"
+#include "sensors/floorcam/floor_mapping.h"
+#include "sensors/floorcam/square_detection.h"
 #include "sensors/sim/laser_sim.h"
 
 namespace selfloc::exploration {
@@ -64,6 +69,64 @@ std::vector<Vec2> convexHull(std::vector<Vec2> p) {
   return h;
 }
 
+// The floor camera of a run: its model, the calibration estimated from rendered views of the white
+// square (CAMERA.md), the true one, and the analyzer that keeps its buffers between frames.
+struct FloorCamera {
+  sim::FloorCameraModel model;
+  vision::FloorCalibration calibration, truth;
+  floorcam::FloorAnalyzer analyzer;
+  sim::FloorScene scene;  // the plan's walls and boxes
+  double calib_err_m = 0;
+};
+
+std::unique_ptr<FloorCamera> setUpFloorCamera(const sim::FloorPlan& plan, const ExplorationOptions& o) {
+  auto cam = std::make_unique<FloorCamera>();
+  cam->model = sim::floorCameraPreset(o.floor_camera_preset);
+  const sim::CalibrationSequence seq = sim::makeCalibrationSequence(cam->model);
+  sim::FloorScene square;
+  square.square = seq.square;
+  sim::FloorRenderOptions ro = o.floor_render;
+  std::vector<floorcam::CalibrationView> views;
+  for (std::size_t i = 0; i < seq.robot_poses_world.size(); ++i) {
+    ro.noise_seed = o.floor_render.noise_seed + static_cast<unsigned>(i);
+    const sim::RenderedFloorFrame f = sim::renderFloorCamera(square, seq.robot_poses_world[i], cam->model, ro);
+    const auto sq = floorcam::detectSquare(f.image);
+    if (!sq) throw Error("explore: the floor camera's calibration square was not found in view " + std::to_string(i));
+    views.push_back({"view " + std::to_string(i), sq->vertices_px, seq.robot_poses_world[i]});
+  }
+  cam->calibration = floorcam::calibrateFloorCamera(views, cam->model.width, cam->model.height).calibration;
+  cam->truth = seq.truth;
+  // CAMERA.md's acceptance figure: floor points within 2 m ahead, through the true pixels and back.
+  for (int ix = 0; ix <= 20; ++ix)
+    for (int iy = -20; iy <= 20; ++iy) {
+      const Vec2 p(0.1 * ix, 0.1 * iy);
+      if (p.norm() > 2.0) continue;
+      const auto px = vision::projectToPixel(seq.truth, p);
+      if (!px || px->x() < 0 || px->y() < 0 || px->x() > cam->model.width - 1 || px->y() > cam->model.height - 1) continue;
+      const auto back = vision::pixelToFloor(cam->calibration, *px);
+      cam->calib_err_m = std::max(cam->calib_err_m, back ? (*back - p).norm() : 1e9);
+    }
+  cam->scene = sim::FloorScene::fromPlan(plan);
+  return cam;
+}
+
+}  // namespace
+
+OccupancyGrid fusedOccupancy(const VoteGrid& laser, const VoteGrid* floor) {
+  OccupancyGrid g = occupancyOf(laser);
+  if (!floor || floor->empty() || g.empty()) return g;
+  const CellIndex first = laser.firstCell();
+  for (long y = 0; y < g.height; ++y)
+    for (long x = 0; x < g.width; ++x) {
+      CellState& c = g.cells[static_cast<std::size_t>(y * g.width + x)];
+      const CellState f = floor->state(first.x + x, first.y + y);
+      if (f == CellState::Obstacle || (f == CellState::Free && c == CellState::Unknown)) c = f;
+    }
+  return g;
+}
+
+namespace {
+
 class Run {
  public:
   Run(const sim::FloorPlan& plan, const Pose2& start, const ExplorationOptions& o)
@@ -76,9 +139,14 @@ class Run {
     laser_.max_range = o.sensor_range_m;
     laser_.range_noise = o.range_noise_m;
     grow_.robot_width_m = o.robot_width_m;
+    result_.floor_map = VoteGrid(vg);
+    if (o.floor_camera) {
+      camera_ = setUpFloorCamera(plan, o);
+      result_.floor_calib_err_m = camera_->calib_err_m;
+    }
     area_ = reachableArea(world(), start.translation(), o.robot_width_m, o.resolution_m);
     result_.reachable_cells = area_.count;
-    clearance_ = std::numeric_limits<double>::infinity();
+    clearance_ = low_clearance_ = std::numeric_limits<double>::infinity();
   }
 
   ExplorationResult run(const std::function<void(std::size_t, double)>& progress) {
@@ -90,7 +158,7 @@ class Run {
       // Re-plan from the map as it is now: obstacles, growth, graph, and the obstacles the range
       // check found (kept: the map may not hold them yet).
       const auto t0 = std::chrono::steady_clock::now();
-      const OccupancyGrid grid = occupancyOf(result_.map);
+      const OccupancyGrid grid = fusedOccupancy(result_.map, camera_ ? &result_.floor_map : nullptr);
       planning::PlanningMap pm = planning::buildPlanningMap(grid, o_.obstacles, grow_);
       planning::append(pm.grown, seen_obstacles_);
       planner_ = std::make_unique<planning::VisibilityPlanner>(pm.grown);
@@ -133,6 +201,7 @@ class Run {
     }
     sample(true);
     result_.min_clearance_m = clearance_;
+    result_.min_low_box_clearance_m = low_clearance_;
     result_.final_pose_error_m = (est_.translation() - truth_.translation()).norm();
     result_.plan_ms_median = median(plan_ms_);
     result_.incremental_ms_median = median(incremental_ms_);
@@ -281,6 +350,9 @@ class Run {
       if (keyframes_.size() > o_.keyframes) keyframes_.pop_front();
       key_pose_ = est_;
     }
+    if (camera_ && result_.scans % o_.floor_camera_every_scans == 0) seeFloor();
+    for (const sim::Box& b : o_.low_boxes)
+      for (const Segment& s : sim::boxSides(b)) low_clearance_ = std::min(low_clearance_, pointSegment(truth_.translation(), s));
     ++result_.scans;
     result_.estimate.push_back(est_);
     result_.truth.push_back(truth_);
@@ -289,20 +361,46 @@ class Run {
     if (result_.scans % 4 == 0) sample(false);
   }
 
+  // The floor camera's view at the true pose, analyzed, voted at the believed one.
+  void seeFloor() {
+    sim::FloorScene scene = camera_->scene;
+    for (std::size_t k = 0; k < o_.appearing.size(); ++k) {
+      const AppearingBox& a = o_.appearing[k];
+      if (a.in_front_m > 0) {
+        if (placed_[k]) scene.boxes.push_back(*placed_[k]);
+      } else if (result_.distance_m >= a.after_m) {
+        scene.boxes.push_back(a.box);
+      }
+    }
+    scene.boxes.insert(scene.boxes.end(), o_.low_boxes.begin(), o_.low_boxes.end());
+    sim::FloorRenderOptions ro = o_.floor_render;
+    ro.noise_seed = o_.floor_render.noise_seed + 1000u + static_cast<unsigned>(result_.scans);
+    const sim::RenderedFloorFrame frame = sim::renderFloorCamera(scene, truth_, camera_->model, ro);
+    const floorcam::FloorAnalysis a = camera_->analyzer.analyze(frame.image);
+    const floorcam::FloorMappingStats st =
+        floorcam::voteFloorMask(result_.floor_map, a.mask, camera_->calibration, est_, o_.floor_mapping);
+    // Kept in the map's frame for the check ahead, as the laser's last scan is.
+    floor_contacts_.clear();
+    for (const Vec2& c : st.contacts) floor_contacts_.push_back(est_.apply(c));
+    ++result_.floor_frames;
+  }
+
   void sample(bool last) {
     const double c = coverage(area_, seen_);
     result_.coverage_over_time.push_back({result_.seconds, result_.distance_m, c});
     if (progress_ && (last || result_.scans % 20 == 0)) progress_(result_.scans, c);
   }
 
-  // A return in front of the robot, within its width, nearer than `reach`.
+  // A return in front of the robot, within its width, nearer than `reach`; or an obstacle contact the
+  // floor camera saw there in its last frame.
   bool blockedAhead(double reach) const {
     const double half = o_.robot_width_m / 2 - 0.03;
-    for (std::size_t k = 0; k < last_scan_.size(); ++k) {
-      if (!last_scan_.valid(k)) continue;
-      const Vec2 p = last_scan_.point(k);
-      if (p.x() > 0.02 && p.x() < reach && std::abs(p.y()) < half) return true;
-    }
+    const auto ahead = [&](const Vec2& p) { return p.x() > 0.02 && p.x() < reach && std::abs(p.y()) < half; };
+    for (std::size_t k = 0; k < last_scan_.size(); ++k)
+      if (last_scan_.valid(k) && ahead(last_scan_.point(k))) return true;
+    const Pose2 to_robot = est_.inverse();
+    for (const Vec2& c : floor_contacts_)
+      if (ahead(to_robot.apply(c))) return true;
     return false;
   }
 
@@ -326,6 +424,12 @@ class Run {
     std::vector<Vec2> pts;
     for (std::size_t k = 0; k < last_scan_.size(); ++k)
       if (take[k]) pts.push_back(est_.apply(last_scan_.point(k)));
+    // The floor camera's contacts ahead, within the same reach: a low obstacle only it sees.
+    const Pose2 to_robot = est_.inverse();
+    for (const Vec2& c : floor_contacts_) {
+      const Vec2 p = to_robot.apply(c);
+      if (p.x() > 0.02 && p.x() < o_.stop_distance_m + o_.robot_width_m && std::abs(p.y()) < o_.robot_width_m) pts.push_back(c);
+    }
     if (pts.empty()) return;
     // A thin surface has no area: thicken it by a cell on each side of every return.
     std::vector<Vec2> thick;
@@ -354,7 +458,9 @@ class Run {
   GrownObstacles seen_obstacles_;
   std::unique_ptr<planning::VisibilityPlanner> planner_;
   std::vector<double> plan_ms_, incremental_ms_;
-  double clearance_ = 0.0;
+  double clearance_ = 0.0, low_clearance_ = 0.0;
+  std::unique_ptr<FloorCamera> camera_;
+  std::vector<Vec2> floor_contacts_;  // the floor camera's last obstacle contacts, map frame
   std::function<void(std::size_t, double)> progress_;
 };
 
@@ -379,6 +485,11 @@ void ExplorationOptions::validate() const {
   require(std::isfinite(frontier_reach_m) && frontier_reach_m >= 0, "frontier_reach_m must be >= 0");
   require(std::isfinite(max_distance_m) && max_distance_m > 0 && max_scans > 0, "budgets must be > 0");
   obstacles.validate();
+  require(floor_camera_every_scans >= 1, "floor_camera_every_scans must be >= 1");
+  floor_render.validate();
+  floor_mapping.validate();
+  for (const sim::Box& b : low_boxes)
+    require(b.center.allFinite() && std::isfinite(b.yaw) && b.half_w > 0 && b.half_h > 0, "low_boxes must be finite with positive sizes");
 }
 
 ExplorationResult explore(const sim::FloorPlan& plan, const Pose2& start, const ExplorationOptions& options,

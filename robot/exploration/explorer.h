@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/grid/occupancy_grid.h"
 #include "engine/grid/vote_grid.h"
 #include "robot/exploration/exploration_options.h"
 #include "sensors/sim/floor_plan.h"
@@ -34,6 +35,10 @@ struct ExplorationResult {
   double coverage = 0.0;
   // How well the robot's own map (voted at its estimated poses) agrees with that: freeCellIoU.
   double map_free_iou = 0.0;
+  VoteGrid floor_map;          // the floor camera's masks at the estimated poses (floor_camera)
+  std::size_t floor_frames = 0;  // camera frames analyzed
+  double floor_calib_err_m = 0;  // the estimated calibration's largest floor error within 2 m (CAMERA.md)
+  double min_low_box_clearance_m = 0;  // true robot centre to the nearest low box (infinity: none)
   VoteGrid seen;               // the scans voted at the true poses
   std::vector<Vec2> unseen;    // centres of the reachable cells `seen` does not hold as free
   double seconds = 0.0;
@@ -47,6 +52,10 @@ struct ExplorationResult {
   double incremental_ms_median = 0.0;  // addObstacles + A* after a stop
   std::size_t reachable_cells = 0;
 };
+
+// What the planner and the frontiers see: the laser's grid, with the floor camera's obstacles on top
+// and its free floor where the laser has not looked (`floor` null: the laser's grid).
+OccupancyGrid fusedOccupancy(const VoteGrid& laser, const VoteGrid* floor);
 
 // Runs from `start` (true pose = believed pose at the start). Throws InvalidArgument for bad options or
 // a start where the robot does not fit. `progress(scans, coverage)` is called every few scans.

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <string>
 
+#include <opencv2/imgproc.hpp>
+
 #include "engine/error.h"
 
 namespace selfloc::floorcam {
@@ -14,6 +16,9 @@ void FloorMappingOptions::validate() const {
     throw InvalidArgument("floor mapping: max_range_m must be > 0, got " + std::to_string(max_range_m));
   if (min_obstacle_px < 1)
     throw InvalidArgument("floor mapping: min_obstacle_px must be >= 1, got " + std::to_string(min_obstacle_px));
+  if (min_obstacle_width_px < 1 || min_obstacle_width_px > 1000)
+    throw InvalidArgument("floor mapping: min_obstacle_width_px must be in [1, 1000], got " +
+                          std::to_string(min_obstacle_width_px));
 }
 
 FloorMappingStats voteFloorMask(VoteGrid& grid, const cv::Mat& mask, const vision::FloorCalibration& calib,
@@ -24,6 +29,14 @@ FloorMappingStats voteFloorMask(VoteGrid& grid, const cv::Mat& mask, const visio
                           ") must be 8-bit single-channel of the calibration's size (" +
                           std::to_string(calib.image_width) + " x " + std::to_string(calib.image_height) + ")");
   FloorMappingStats stats;
+  cv::Mat opened;
+  if (o.min_obstacle_width_px > 1) {
+    cv::Mat obstacle = mask == 0;
+    const int w = o.min_obstacle_width_px;
+    cv::morphologyEx(obstacle, obstacle, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(w, w)));
+    opened = obstacle == 0;
+  }
+  const cv::Mat& free = opened.empty() ? mask : opened;
   const int H = mask.rows;
   for (int u = o.column_step_px / 2; u < mask.cols; u += o.column_step_px) {
     const auto start = vision::pixelToFloor(calib, Vec2(u, H - 1));
@@ -34,13 +47,13 @@ FloorMappingStats voteFloorMask(VoteGrid& grid, const cv::Mat& mask, const visio
     for (int v = H - 1; v >= 0; --v) {
       const auto p = vision::pixelToFloor(calib, Vec2(u, v));
       if (!p || p->norm() > o.max_range_m) break;
-      if (mask.at<std::uint8_t>(v, u)) {
+      if (free.at<std::uint8_t>(v, u)) {
         last_free = *p;
         continue;
       }
       // The run of non-free pixels must be long enough to be an obstacle rather than a speck.
       int run = 0;
-      while (v - run >= 0 && run < o.min_obstacle_px && !mask.at<std::uint8_t>(v - run, u)) ++run;
+      while (v - run >= 0 && run < o.min_obstacle_px && !free.at<std::uint8_t>(v - run, u)) ++run;
       if (run >= o.min_obstacle_px || v - run < 0) {
         hit = true;
         contact = *p;
@@ -54,6 +67,7 @@ FloorMappingStats voteFloorMask(VoteGrid& grid, const cv::Mat& mask, const visio
     grid.addRay(a, b, hit);
     ++stats.rays;
     stats.hits += hit;
+    if (hit) stats.contacts.push_back(contact);
   }
   return stats;
 }
