@@ -404,6 +404,7 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
                                       options.point_map, options.point_match, options.threads, loop_progress);
     for (std::size_t k = 0; k < n; ++k) out.scan_seconds[k] += lc.end_seconds[k];
     out.graph_seconds = lc.graph_seconds;
+    out.loop_work = std::move(lc.end_work);
     out.poses = std::move(lc.poses);
     out.loop_edges = std::move(lc.loop_edges);
     out.loops = out.loop_edges.size();

@@ -169,6 +169,7 @@ struct IntegrationResult {
   // took plus the time spent on it as a loop end; and the time of the pose-graph optimizations, which
   // are over the whole graph.
   std::vector<double> scan_seconds;
+  std::vector<LoopEndWork> loop_work;  // per scan: its work as a loop end (LoopClosureResult::end_work)
   double graph_seconds = 0.0;
 };
 

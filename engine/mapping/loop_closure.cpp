@@ -44,14 +44,15 @@ void LoopClosureOptions::validate() const {
 namespace {
 
 // The scans' positions on a uniform grid: the scans within a radius of a point without a pass over
-// the whole log (the loop search looks around every loop end).
+// the whole log (the loop search looks around every loop end). Scans are added in ascending order,
+// each once, as the loop search passes them.
 class ScanGrid {
  public:
-  ScanGrid(const std::vector<Pose2>& poses, double cell) : poses_(poses), cell_(cell) {
-    for (std::size_t j = 0; j < poses.size(); ++j) {
-      const Vec2 p = poses[j].translation();
-      cells_[key(index(p.x()), index(p.y()))].push_back(j);
-    }
+  explicit ScanGrid(double cell) : cell_(cell) {}
+  void add(std::size_t j, const Vec2& p) {
+    if (positions_.size() <= j) positions_.resize(j + 1, Vec2::Zero());
+    positions_[j] = p;
+    cells_[key(index(p.x()), index(p.y()))].push_back(j);
   }
   // The scans j <= last within `radius` of p as (distance, j), sorted.
   std::vector<std::pair<double, std::size_t>> within(const Vec2& p, double radius, std::size_t last) const {
@@ -62,7 +63,7 @@ class ScanGrid {
         if (it == cells_.end()) continue;
         for (std::size_t j : it->second) {
           if (j > last) break;  // ascending within a cell
-          const double d = (poses_[j].translation() - p).norm();
+          const double d = (positions_[j] - p).norm();
           if (d < radius) out.emplace_back(d, j);
         }
       }
@@ -75,8 +76,8 @@ class ScanGrid {
   static std::int64_t key(long cx, long cy) {
     return static_cast<std::int64_t>((static_cast<std::uint64_t>(cx) << 32) ^ (static_cast<std::uint64_t>(cy) & 0xffffffffu));
   }
-  const std::vector<Pose2>& poses_;
   double cell_;
+  std::vector<Vec2> positions_;
   std::unordered_map<std::int64_t, std::vector<std::size_t>> cells_;
 };
 
@@ -92,8 +93,8 @@ class LoopFinder {
              const LoopClosureOptions& o, const PointMapOptions& pmo, const PointMatchOptions& pmatch, int threads,
              bool estimate_closed)
       : in_(in), poses_(poses), matcher_(matcher), o_(o), pmo_(pmo), pmatch_(pmatch), threads_(threads),
-        estimate_closed_(estimate_closed), n_(poses.size()), path_(n_, 0.0),
-        grid_(poses, std::max(1.0, o.radius)) {
+        estimate_closed_(estimate_closed), n_(poses.size()), path_(n_, 0.0), search_(poses),
+        grid_(std::max(1.0, o.radius)) {
     for (std::size_t k = 1; k < n_; ++k)
       path_[k] = path_[k - 1] + (poses_[k].translation() - poses_[k - 1].translation()).norm();
   }
@@ -103,14 +104,31 @@ class LoopFinder {
 
   // `seconds[k]` gains the time spent on loop end k.
   std::vector<CovarianceEdge> find(bool relocalize_too, std::size_t& tried, std::size_t& relocalized,
-                                   const std::function<void()>& step, std::vector<double>& seconds) {
+                                   const std::function<void()>& step, std::vector<double>& seconds,
+                                   std::vector<LoopEndWork>& work) {
     std::vector<CovarianceEdge> loops;
+    std::size_t placed = 0, indexed = 0;  // scans with their search pose; of them, in the grid
     for (std::size_t k = o_.min_gap; k < n_; k += o_.stride) {
+      work_ = &work[k];
       const auto t0 = std::chrono::steady_clock::now();
+      // The scans up to k at the estimate as the loops found so far correct it (track_loops), the
+      // old ones in the grid.
+      for (; placed <= k; ++placed) search_[placed] = correction_ * poses_[placed];
+      for (; indexed <= k - o_.min_gap; ++indexed) grid_.add(indexed, search_[indexed].translation());
       const std::size_t before = loops.size();
+      best_.reset();
       near(k, loops, tried);
+      const auto t1 = std::chrono::steady_clock::now();
+      work_->near_seconds += std::chrono::duration<double>(t1 - t0).count();
       if (relocalize_too && loops.size() == before && o_.relocalize_stride > 0 && (k / o_.stride) % o_.relocalize_stride == 0)
         relocalize(k, loops, tried, relocalized);
+      if (best_ && o_.track_loops) {
+        // The estimate from here on, moved rigidly to where the most convincing loop of this end puts
+        // scan k: the drift since is only what the path has gathered after the loop.
+        correction_ = (search_[best_->first] * best_->second.T) * poses_[k].inverse();
+        search_[k] = correction_ * poses_[k];
+        corrected_at_ = k;
+      }
       seconds[k] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (step) step();
     }
@@ -142,6 +160,7 @@ class LoopFinder {
     const std::size_t first = j >= o_.submap_half ? j - o_.submap_half : 0;
     const std::size_t last = std::min(n_ - 1, j + o_.submap_half);
     const Pose2 to_j = poses_[j].inverse();
+    ++work_->verifications;
     const PointMatchResult pm = matchScanToMap(pointsAround(j, first, last), in_.points[k], T0, pmatch_);
     if (!pm.ok || pm.inlier_fraction < std::min(o_.min_point_inliers, o_.marginal_min_point_inliers)) return std::nullopt;
     const PoseError shift = poseError(T0, pm.T_map_scan);
@@ -175,6 +194,7 @@ class LoopFinder {
     for (const auto& [centre, map] : cache_)
       if (centre == j) return *map;
     const Pose2 to_j = poses_[j].inverse();
+    ++work_->point_maps;
     std::vector<ScanPoints> around;
     for (std::size_t i = first; i <= last; ++i) around.push_back(in_.points[i].transformed(to_j * poses_[i]));
     if (cache_.size() >= kCached) cache_.pop_front();
@@ -197,9 +217,9 @@ class LoopFinder {
     return e;
   }
 
-  void near(std::size_t k, std::vector<CovarianceEdge>& loops, std::size_t& tried) const {
+  void near(std::size_t k, std::vector<CovarianceEdge>& loops, std::size_t& tried) {
     // The nearest older scans, at least min_gap apart from each other too.
-    const std::vector<std::pair<double, std::size_t>> close = grid_.within(poses_[k].translation(), o_.radius, k - o_.min_gap);
+    const std::vector<std::pair<double, std::size_t>> close = grid_.within(search_[k].translation(), o_.radius, k - o_.min_gap);
     std::vector<std::size_t> chosen;
     for (const auto& [d, j] : close) {
       bool apart = true;
@@ -210,10 +230,11 @@ class LoopFinder {
     for (std::size_t j : chosen) {
       ++tried;
       Prior p;
-      p.T_1_2 = poses_[j].inverse() * poses_[k];
+      p.T_1_2 = search_[j].inverse() * search_[k];
       p.max_translation = o_.gate_translation;
       p.max_rotation = degToRad(o_.gate_rotation_deg);
       const PartialMap around = segmentsAround(j, j >= 2 ? j - 2 : 0, std::min(n_ - 1, j + 2));
+      ++work_->matches;
       const MatchResult m = matcher_.match(around, in_.maps[k], p);
       // From the segment match and from the estimate itself; the one more returns agree with.
       std::optional<Verified> best;
@@ -224,8 +245,14 @@ class LoopFinder {
             from_estimate && (!best || (best->marginal && !from_estimate->marginal) ||
                               (best->marginal == from_estimate->marginal && from_estimate->inliers > best->inliers)))
           best = from_estimate;
-      if (best && admissible(j, k, *best) && plausible(j, k, best->T)) loops.push_back(edge(j, k, *best));
+      if (best && admissible(j, k, *best) && plausible(j, k, best->T)) accept(j, k, *best, loops);
     }
+  }
+
+  // Adds the loop j -> k and keeps the most convincing confident one of the end (track_loops).
+  void accept(std::size_t j, std::size_t k, const Verified& v, std::vector<CovarianceEdge>& loops) {
+    loops.push_back(edge(j, k, v));
+    if (!v.marginal && (!best_ || v.inliers > best_->second.inliers)) best_ = std::make_pair(j, v);
   }
 
   void relocalize(std::size_t k, std::vector<CovarianceEdge>& loops, std::size_t& tried, std::size_t& relocalized) {
@@ -237,19 +264,25 @@ class LoopFinder {
     // of scans: the most recent relocalize_cell_scans of each cell. Rebuilt when the estimate has
     // moved or the old scans have grown by a rebuild step, so each build and each localization cost
     // what a bounded area holds, however long the log and however often the place was visited.
-    const Vec2 at = poses_[k].translation();
+    const Vec2 at = search_[k].translation();
+    // The drift since the estimate was last corrected by a loop (track_loops), or since the start.
     const double gate =
-        std::min(o_.relocalize_max_gate, o_.max_correction + o_.drift_per_metre * (path_[k] - path_[0]));
-    if (!localizer_built_ || localizer_end_ != end || (at - localizer_centre_).norm() > o_.relocalize_reuse) {
+        std::min(o_.relocalize_max_gate, o_.max_correction + o_.drift_per_metre * (path_[k] - path_[corrected_at_]));
+    const double moved = (at - localizer_centre_).norm();
+    if (!localizer_built_ || localizer_end_ != end || moved > o_.relocalize_reuse ||
+        (o_.track_loops && moved + gate > localizer_radius_)) {
+      const auto build_start = std::chrono::steady_clock::now();
+      ++work_->localizer_builds;
       localizer_built_ = true;
       localizer_end_ = end;
       localizer_centre_ = at;
+      localizer_radius_ = gate + o_.relocalize_reuse;
       localizer_.reset();
       std::vector<std::size_t> chosen;
       {
         std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
         for (const auto& dj : grid_.within(at, gate + o_.relocalize_reuse, end)) {
-          const Vec2 p = poses_[dj.second].translation();
+          const Vec2 p = search_[dj.second].translation();
           const auto cx = static_cast<long>(std::floor(p.x() / o_.relocalize_cell));
           const auto cy = static_cast<long>(std::floor(p.y() / o_.relocalize_cell));
           cells[static_cast<std::int64_t>((static_cast<std::uint64_t>(cx) << 32) ^ (static_cast<std::uint64_t>(cy) & 0xffffffffu))]
@@ -263,7 +296,7 @@ class LoopFinder {
       }
       std::vector<Segment> world;
       for (std::size_t j : chosen)
-        for (const Segment& s : in_.maps[j].segments) world.push_back(s.transformed(poses_[j]));
+        for (const Segment& s : in_.maps[j].segments) world.push_back(s.transformed(search_[j]));
       LocalizerOptions lo = o_.localizer;
       lo.threads = threads_;
       try {
@@ -271,20 +304,25 @@ class LoopFinder {
       } catch (const InvalidArgument&) {
         // No corner in that part of the map: no localizer until the estimate moves or the map grows.
       }
+      work_->localizer_scans += chosen.size();
+      work_->build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
     }
     if (!localizer_) return;
     const std::size_t first = k >= o_.relocalize_half ? k - o_.relocalize_half : 0;
     const PartialMap partial = segmentsAround(k, first, std::min(n_ - 1, k + o_.relocalize_half));
     if (partial.segments.empty()) return;
+    ++work_->localizations;
+    const auto localize_start = std::chrono::steady_clock::now();
     const LocalizationResult r = localizer_->localize(partial);
+    work_->localize_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - localize_start).count();
     if (!r.found) return;
     const auto nearest = grid_.within(r.pose.translation(), o_.relocalize_radius, end);
     if (nearest.empty()) return;
     const std::size_t best_j = nearest.front().second;
     ++tried;
     ++relocalized;
-    const auto v = verify(best_j, k, poses_[best_j].inverse() * r.pose);
-    if (v && admissible(best_j, k, *v) && plausible(best_j, k, v->T)) loops.push_back(edge(best_j, k, *v));
+    const auto v = verify(best_j, k, search_[best_j].inverse() * r.pose);
+    if (v && admissible(best_j, k, *v) && plausible(best_j, k, v->T)) accept(best_j, k, *v, loops);
   }
 
   const LoopClosureInput& in_;
@@ -297,13 +335,21 @@ class LoopFinder {
   bool estimate_closed_;  // by an earlier round's loops
   std::size_t n_;
   std::vector<double> path_;  // distance travelled up to each scan, on the estimate
+  // Where the loop search looks for scan k: the estimate, moved by the loops found before k
+  // (LoopClosureOptions::track_loops); the grid holds the old scans there.
+  std::vector<Pose2> search_;
+  Pose2 correction_;             // search pose = correction_ * estimate, from the scan find() is at
+  std::size_t corrected_at_ = 0;  // the loop end that set it
+  std::optional<std::pair<std::size_t, Verified>> best_;  // the end's most convincing confident loop
   ScanGrid grid_;
   std::unique_ptr<VotingLocalizer> localizer_;  // on the old scans around localizer_centre_
   bool localizer_built_ = false;
   std::size_t localizer_end_ = 0;
   Vec2 localizer_centre_ = Vec2::Zero();
+  double localizer_radius_ = 0.0;  // the map holds the old scans within this of localizer_centre_
   static constexpr std::size_t kCached = 32;
   mutable std::deque<std::pair<std::size_t, std::unique_ptr<PointMap>>> cache_;
+  LoopEndWork* work_ = nullptr;  // the loop end find() is at
 };
 
 PoseGraphResult optimizeGraph(const std::vector<CovarianceEdge>& sequential, const std::vector<CovarianceEdge>& loops,
@@ -407,6 +453,7 @@ LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> pose
   const std::size_t n = poses.size();
   out.poses = poses;
   out.end_seconds.assign(n, 0.0);
+  out.end_work.assign(n, LoopEndWork{});
   if (n < o.min_gap + 2) return out;
   // The sequential edges, as integrated: a fallback is a guess and weighs less.
   std::vector<CovarianceEdge> sequential;
@@ -432,7 +479,7 @@ LoopClosureResult closeLoops(const LoopClosureInput& in, std::vector<Pose2> pose
     };
     // Relocalization finds the loops the drift hid; once they have pulled the estimate together, the
     // later rounds find the rest near it.
-    std::vector<CovarianceEdge> loops = finder.find(round == 0, out.tried, out.relocalized, step, out.end_seconds);
+    std::vector<CovarianceEdge> loops = finder.find(round == 0, out.tried, out.relocalized, step, out.end_seconds, out.end_work);
     const auto graph_start = std::chrono::steady_clock::now();
     // Optimize, then drop the loops the optimized graph disagrees with (wrong loops that looked
     // right on their own: a corridor matched one door further), and optimize again without them.

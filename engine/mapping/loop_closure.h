@@ -53,6 +53,14 @@ struct LoopClosureOptions {
   // estimate stays within relocalize_reuse metres of where it was built (its scans are those within
   // gate + reuse) and no rebuild step has passed.
   double relocalize_max_gate = 15.0;
+  // Loops correct the search as it goes (off by default): once a loop end has a confident loop, the
+  // later ends are looked for where that loop puts the estimate (moved rigidly), the old scans are
+  // indexed where they were looked for, and the relocalization gate counts the path since that
+  // loop, not since the first scan. A log that revisits its places (every copy of a log made
+  // longer) then finds its loops near the corrected estimate instead of relocalizing in a gate-sized
+  // map at every end. Off because it costs intel 0.062 -> 0.086 m and orebro 0.108 -> 0.129 m ATE
+  // (docs/integration.md): one loop that the graph later drops moves the search of the ends after it.
+  bool track_loops = false;
   double relocalize_reuse = 3.0;
   double relocalize_cell = 2.0;
   std::size_t relocalize_cell_scans = 3;
@@ -126,6 +134,18 @@ struct LoopClosureInput {
   const std::vector<std::vector<StepAlternative>>* alternatives = nullptr;
 };
 
+// The work one loop end cost (all rounds), counted rather than timed so that a test can bound it:
+// what the loop search does per scan must not grow with the log (issue 14).
+struct LoopEndWork {
+  std::size_t matches = 0;          // corner matches of a candidate's segments (near the estimate)
+  std::size_t verifications = 0;    // point refinements of a candidate (LoopFinder::verify)
+  std::size_t point_maps = 0;       // submaps of older returns built for them (not from the cache)
+  std::size_t localizations = 0;    // prior-free relocalizations in the old segment map
+  std::size_t localizer_builds = 0; // old segment maps built for them
+  std::size_t localizer_scans = 0;  // older scans in the maps built (sum over the builds)
+  double near_seconds = 0.0, build_seconds = 0.0, localize_seconds = 0.0;
+};
+
 // Progress of the loop search: (loop ends done, loop ends in all rounds so far and the next).
 using LoopProgress = std::function<void(std::size_t, std::size_t)>;
 
@@ -138,6 +158,7 @@ struct LoopClosureResult {
   // Cost: per scan, the time spent on it as a loop end (all rounds); the pose-graph optimizations
   // (and alternative trials), which are over the whole graph.
   std::vector<double> end_seconds;
+  std::vector<LoopEndWork> end_work;  // per scan (zero for a scan that is no loop end)
   double graph_seconds = 0.0;
 };
 

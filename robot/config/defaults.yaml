@@ -178,6 +178,7 @@ integrate:
     relocalize_rebuild: 50  # scans between rebuilds of the old map
     relocalize_radius: 2.0  # m
     relocalize_max_gate: 15.0  # m: the part of the old map searched, around the estimate
+    track_loops: false  # later loop ends searched where the last loop puts the estimate
     relocalize_reuse: 3.0  # m: a localizer serves while the estimate stays this near
     relocalize_cell: 2.0  # m: square of scan positions
     relocalize_cell_scans: 3  # most recent scans of each square in the old map

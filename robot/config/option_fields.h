@@ -201,6 +201,7 @@ template <class V> void fields(V& v, LoopClosureOptions& o) {
   v.field("relocalize_rebuild", o.relocalize_rebuild, "scans between rebuilds of the old map");
   v.field("relocalize_radius", o.relocalize_radius, "m");
   v.field("relocalize_max_gate", o.relocalize_max_gate, "m: the part of the old map searched, around the estimate");
+  v.field("track_loops", o.track_loops, "later loop ends searched where the last loop puts the estimate");
   v.field("relocalize_reuse", o.relocalize_reuse, "m: a localizer serves while the estimate stays this near");
   v.field("relocalize_cell", o.relocalize_cell, "m: square of scan positions");
   v.field("relocalize_cell_scans", o.relocalize_cell_scans, "most recent scans of each square in the old map");
