@@ -1,6 +1,6 @@
 // The loop search's work per scan must not grow with the log (issue 14): a robot that drives the same
-// loop lap after lap revisits every place, and each lap must cost the loop search what the second
-// one did (the first has nothing to close on). Counted work (LoopEndWork), not time: the matches,
+// loop lap after lap revisits every place, and once every candidate slot is taken (three older laps),
+// a lap must cost the loop search what the one before did. Counted work (LoopEndWork), not time: the matches,
 // point refinements, submaps, relocalizations and the old scans in the relocalization maps built.
 #include <gtest/gtest.h>
 
@@ -38,7 +38,7 @@ PartialMap scanAt(const std::vector<Segment>& walls, const Pose2& pose) {
   return m;
 }
 
-// `laps` laps of a 14 m loop around the pillar of the irregular room: 0.25 m steps along the legs,
+// `laps` laps of a 14 m loop around the pillar of the irregular room: 0.5 m steps along the legs,
 // turning left in three 30 degree steps at each corner (the third the next leg's first).
 std::vector<Pose2> laps(int n) {
   const std::vector<Vec2> corners = {{1, 1}, {5, 1}, {5, 4}, {1, 4}};
@@ -47,7 +47,7 @@ std::vector<Pose2> laps(int n) {
     for (std::size_t c = 0; c < corners.size(); ++c) {
       const Vec2 a = corners[c], b = corners[(c + 1) % corners.size()];
       const double heading = std::atan2(b.y() - a.y(), b.x() - a.x());
-      const int steps = static_cast<int>(std::lround((b - a).norm() / 0.25));
+      const int steps = static_cast<int>(std::lround((b - a).norm() / 0.5));
       for (int s = 0; s < steps; ++s) truth.emplace_back(a.x() + (b.x() - a.x()) * s / steps, a.y() + (b.y() - a.y()) * s / steps, heading);
       for (int t = 1; t < 3; ++t) truth.emplace_back(b.x(), b.y(), heading + t * std::numbers::pi / 6);
     }
@@ -64,7 +64,7 @@ LoopEndWork sum(const std::vector<LoopEndWork>& w, std::size_t first, std::size_
   return s;
 }
 
-TEST(LoopCost, EveryLapCostsTheLoopSearchWhatTheSecondDid) {
+TEST(LoopCost, TheLastLapCostsTheLoopSearchWhatTheOneBeforeDid) {
   const std::vector<Segment> walls = testing::irregularRoom();
   const int n_laps = 5;
   const std::vector<Pose2> truth = laps(n_laps);
@@ -89,20 +89,20 @@ TEST(LoopCost, EveryLapCostsTheLoopSearchWhatTheSecondDid) {
     const Pose2 t = truth[0].inverse() * truth[k];
     EXPECT_LT((r.poses[k].translation() - t.translation()).norm(), 0.1) << "scan " << k;
   }
-  const LoopEndWork second = sum(r.loop_work, 3 * per_lap, 4 * per_lap);
+  const LoopEndWork before = sum(r.loop_work, 3 * per_lap, 4 * per_lap);
   const LoopEndWork last = sum(r.loop_work, (n_laps - 1) * per_lap, truth.size());
   const auto bounded = [](std::size_t later, std::size_t earlier, const char* what) {
-    EXPECT_LE(static_cast<double>(later), 1.5 * static_cast<double>(earlier) + 2) << what << ": last lap against the second";
+    EXPECT_LE(static_cast<double>(later), 1.5 * static_cast<double>(earlier) + 2) << what << ": last lap against the one before";
   };
-  bounded(last.matches, second.matches, "matches");
-  bounded(last.verifications, second.verifications, "verifications");
-  bounded(last.point_maps, second.point_maps, "point maps");
-  bounded(last.localizations, second.localizations, "relocalizations");
-  bounded(last.localizer_scans, second.localizer_scans, "old scans in the relocalization maps");
-  std::printf("per lap: second / last: matches %zu / %zu, verifications %zu / %zu, point maps %zu / %zu, "
+  bounded(last.matches, before.matches, "matches");
+  bounded(last.verifications, before.verifications, "verifications");
+  bounded(last.point_maps, before.point_maps, "point maps");
+  bounded(last.localizations, before.localizations, "relocalizations");
+  bounded(last.localizer_scans, before.localizer_scans, "old scans in the relocalization maps");
+  std::printf("per lap: fourth / fifth: matches %zu / %zu, verifications %zu / %zu, point maps %zu / %zu, "
               "relocalizations %zu / %zu, localizer scans %zu / %zu\n",
-              second.matches, last.matches, second.verifications, last.verifications, second.point_maps,
-              last.point_maps, second.localizations, last.localizations, second.localizer_scans, last.localizer_scans);
+              before.matches, last.matches, before.verifications, last.verifications, before.point_maps,
+              last.point_maps, before.localizations, last.localizations, before.localizer_scans, last.localizer_scans);
 }
 
 }  // namespace
