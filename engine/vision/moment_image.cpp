@@ -8,17 +8,9 @@
 #include <string>
 
 #include "engine/error.h"
+#include "engine/vision/vector_clones.h"
 
-// The row kernels are compiled for the baseline and for AVX2 / AVX-512 machines, chosen at load time
-// (GCC function multiversioning): the build stays portable and the inner loops get the wide vectors.
-// Integer arithmetic and the same IEEE operations in every clone: identical results on every machine.
-// Not under ThreadSanitizer: the clones' resolver runs during relocation, before TSan's runtime is
-// up, and its instrumented code crashes the program at load.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_THREAD__)
-#define SELFLOC_VECTOR_CLONES __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4")))
-#else
-#define SELFLOC_VECTOR_CLONES
-#endif
+// The row kernels are compiled for the baseline, AVX2 and AVX-512 (engine/vision/vector_clones.h).
 
 namespace selfloc {
 

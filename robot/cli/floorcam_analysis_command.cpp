@@ -147,6 +147,7 @@ struct AnalyzeArgs {
   std::string image, calib, out;
   floorcam::FloorAnalysisOptions options;
   bool dense = false;
+  int reps = 1;
   AnalysisCli cli;
 };
 
@@ -158,10 +159,21 @@ int runAnalyze(AnalyzeArgs& a) {
   const cv::Mat image = readFrameImage(a.image);
   checkFrameSize(image, calib, a.image);
   floorcam::FloorAnalyzer analyzer(a.options);
-  // The first analysis sizes the workspace and starts the kernel's threads; the second is the cost of
-  // analyzing a frame, which analyze_ms reports (first_analyze_ms: the cold first run).
-  const double first_ms = analyzer.analyze(image).analyze_ms;
-  const floorcam::FloorAnalysis r = analyzer.analyze(image);
+  // The first analysis sizes the workspace and starts the kernel's threads; the next --reps runs are the
+  // cost of analyzing a frame: analyze_ms and stage_ms are their fastest (a shared machine steals whole
+  // milliseconds from single runs; every run gives the same result). first_analyze_ms: the cold first run.
+  const floorcam::FloorAnalysis first = analyzer.analyze(image);
+  floorcam::FloorAnalysis r = analyzer.analyze(image);
+  for (int rep = 1; rep < a.reps; ++rep) {
+    const floorcam::FloorAnalysis again = analyzer.analyze(image);
+    r.analyze_ms = std::min(r.analyze_ms, again.analyze_ms);
+    r.stage_ms.moments = std::min(r.stage_ms.moments, again.stage_ms.moments);
+    r.stage_ms.hsl = std::min(r.stage_ms.hsl, again.stage_ms.hsl);
+    r.stage_ms.threshold = std::min(r.stage_ms.threshold, again.stage_ms.threshold);
+    r.stage_ms.filtering = std::min(r.stage_ms.filtering, again.stage_ms.filtering);
+    r.stage_ms.polygon = std::min(r.stage_ms.polygon, again.stage_ms.polygon);
+  }
+  const double first_ms = first.analyze_ms;
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Vec2> polygon = floorcam::polygonToFloor(r.polygon_px, calib, a.options.polygon_max_range_m);
   const double polygon_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -170,6 +182,11 @@ int runAnalyze(AnalyzeArgs& a) {
   j["first_analyze_ms"] = first_ms + polygon_ms;
   j["stage_ms"] = {{"moments", r.stage_ms.moments}, {"hsl", r.stage_ms.hsl}, {"threshold", r.stage_ms.threshold},
                    {"filtering", r.stage_ms.filtering}, {"polygon_px", r.stage_ms.polygon}, {"polygon_floor", polygon_ms}};
+  j["first_stage_ms"] = {{"moments", first.stage_ms.moments}, {"hsl", first.stage_ms.hsl},
+                         {"threshold", first.stage_ms.threshold}, {"filtering", first.stage_ms.filtering},
+                         {"polygon_px", first.stage_ms.polygon}};
+  j["reps"] = a.reps;
+  j["threads"] = analyzer.threads();
   j["image"] = a.image;
   j["calib"] = a.calib;
   j["moments"] = a.options.sparse_moments ? "sparse" : "dense";
@@ -405,6 +422,9 @@ void addFloorcamAnalysisCommands(CLI::App& group, FloorcamAction& action) {
   an->add_option("IMAGE", aa->image, "8-bit colour image (PNG, JPEG), the calibration's size")->required();
   an->add_option("--calib", aa->calib, "CALIB.yaml (CAMERA.md section 1)")->required();
   an->add_option("--out", aa->out, "output directory (created)")->required();
+  an->add_option("--reps", aa->reps, "timed analyses after the cold first one (analyze_ms: the fastest)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   addAnalysisOptions(*an, aa->options, aa->dense, aa->cli);
   an->callback([aa, &action] { action = [aa] { return runAnalyze(*aa); }; });
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <vector>
 
+#include "engine/vision/vector_clones.h"
+
 namespace selfloc::floorcam {
 
 namespace {
@@ -81,15 +83,17 @@ FloorSample measureFloorSample(const cv::Mat& h_deg, const cv::Mat& s, const cv:
   return f;
 }
 
+SELFLOC_VECTOR_CLONES
 void momentFilter(const MomentImage& moments, const FloorSample& sample, cv::Mat& fx) {
   fx.create(moments.height, moments.width, CV_32F);
   const float k0 = static_cast<float>(1.0 / sample.moment_max[0]), k1 = static_cast<float>(1.0 / sample.moment_max[1]),
               k2 = static_cast<float>(1.0 / sample.moment_max[2]);
   const float* m = moments.moment4.data();
+  const int width = moments.width;
   for (int v = 0; v < moments.height; ++v) {
     float* out = fx.ptr<float>(v);
-    const float* row = m + static_cast<std::size_t>(v) * moments.width * 3;
-    for (int u = 0; u < moments.width; ++u) {
+    const float* row = m + static_cast<std::size_t>(v) * width * 3;
+    for (int u = 0; u < width; ++u) {
       const float r = std::min(row[3 * u] * k0, 1.0f) + std::min(row[3 * u + 1] * k1, 1.0f) +
                       std::min(row[3 * u + 2] * k2, 1.0f);
       out[u] = (3.0f - r) * (1.0f / 3.0f);  // eq. 10
@@ -97,6 +101,7 @@ void momentFilter(const MomentImage& moments, const FloorSample& sample, cv::Mat
   }
 }
 
+SELFLOC_VECTOR_CLONES
 void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, const cv::Mat& fx,
                     const FloorSample& sample, const LightnessSurface& reference,
                     const FloorThresholdOptions& o, cv::Mat& mask, int stride) {
@@ -109,6 +114,7 @@ void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, co
   const float min_sat = sample.has_hue ? static_cast<float>(o.min_saturation_for_hue) : 2.0f;  // 2: never
   const float min_fx = static_cast<float>(o.min_filter);
   const float xs = 2.0f / static_cast<float>(std::max(1, l.cols - 1));
+  const int cols = l.cols;
   for (int v = 0; v < l.rows; v += step) {
     const float *lp = l.ptr<float>(v), *sp = s.ptr<float>(v), *hp = h_deg.ptr<float>(v), *fp = fx.ptr<float>(v);
     std::uint8_t* out = mask.ptr<std::uint8_t>(v);
@@ -117,7 +123,7 @@ void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, co
     const auto& c = reference.c;
     const float a0 = static_cast<float>(c[0] + c[2] * y + c[5] * y * y), a1 = static_cast<float>(c[1] + c[4] * y),
                 a2 = static_cast<float>(c[3]);
-    for (int u = 0; u < l.cols; u += step) {
+    auto test = [&](int u) -> std::uint8_t {
       const float f = fp[u];
       const float x = static_cast<float>(u) * xs - 1.0f;
       const float l_ref = a0 + x * (a1 + x * a2);
@@ -126,8 +132,12 @@ void thresholdFloor(const cv::Mat& h_deg, const cv::Mat& s, const cv::Mat& l, co
       const unsigned ok = unsigned{f >= min_fx} & unsigned{std::abs(lp[u] - l_ref) <= l_st + l_dy * f} &
                           unsigned{std::abs(sp[u] - s_ref) <= s_st + s_dy * f} &
                           (unsigned{sp[u] < min_sat} | unsigned{dh <= h_st + h_dy * f});
-      out[u] = ok ? 255 : 0;
-    }
+      return static_cast<std::uint8_t>(ok ? 255 : 0);
+    };
+    if (step == 1)  // a unit stride and a known count (cols, not l.cols: out may alias it): vectorizes
+      for (int u = 0; u < cols; ++u) out[u] = test(u);
+    else
+      for (int u = 0; u < cols; u += step) out[u] = test(u);
   }
 }
 

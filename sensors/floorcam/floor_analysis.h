@@ -47,6 +47,7 @@ class FloorAnalyzer {
   // The moment image of the last analyze().
   const MomentImage& moments() const { return moments_; }
   const FloorAnalysisOptions& options() const { return options_; }
+  int threads() const { return kernel_.threads(); }
 
  private:
   FloorAnalysisOptions options_;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/vision/vector_clones.h"
+
 namespace selfloc::floorcam {
 
 Hsl hslFromBgr(float b, float g, float r) {
@@ -26,6 +28,7 @@ Hsl hslFromBgr(float b, float g, float r) {
   return {h, std::min(s, 1.0f), l};
 }
 
+SELFLOC_VECTOR_CLONES
 void bgrToHsl(const float* bgr, std::size_t n, float* h_deg, float* s, float* l) {
   // Branch-free form of hslFromBgr (so the loop vectorizes); the same formulas.
   constexpr float k = 1.0f / 255.0f;
