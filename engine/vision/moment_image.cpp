@@ -176,6 +176,12 @@ void interpolateRow(const float* __restrict src, const std::int32_t* __restrict 
   for (std::size_t i = 0; i < n; ++i) out[i] = src[ia[i]] * (1.0f - w[i]) + src[ib[i]] * w[i];
 }
 
+// gridCoordinates(size, step).size(), without building it.
+std::size_t gridCount(int size, int step) {
+  const std::size_t n = static_cast<std::size_t>((size + step - 1) / step) + ((size - 1) % step != 0 ? 1 : 0);
+  return std::max<std::size_t>(n, 2);
+}
+
 int clippedCount(int i, int h, int size) { return std::min(size - 1, i + h) - std::max(0, i - h) + 1; }
 
 void checkView(const ImageView8& image) {
@@ -199,20 +205,31 @@ void shape(MomentImage& out, const ImageView8& image) {
   if (out.moment4.size() != n) out.moment4.resize(n);
 }
 
-// Eq. 9 for every column of one row whose windows hold rows_in rows: runs of columns with the same
-// clipped window (the border columns one by one, the interior in one run).
-void combineRow(int window, const ColumnSums& cs, std::size_t pad, int width, int channels, int rows_in, float* mean,
-                float* m4) {
+// Runs of columns whose windows hold the same number of columns (clipped at the left and right
+// borders: the border columns one by one, the interior in one run), found once per image width.
+struct ColumnRun {
+  int u0, u1, cols_in;
+};
+std::vector<ColumnRun> columnRuns(int width, int window) {
   const int h = window / 2;
+  std::vector<ColumnRun> runs;
   for (int u = 0; u < width;) {
     const int cols_in = clippedCount(u, h, width);
     int u_end = u + 1;
     while (u_end < width && clippedCount(u_end, h, width) == cols_in) ++u_end;
-    combineRun(window, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, channels,
-               static_cast<std::size_t>(u) * channels, static_cast<std::size_t>(u_end) * channels,
-               static_cast<std::int64_t>(rows_in) * cols_in, mean, m4, static_cast<std::size_t>(u) * channels);
+    runs.push_back({u, u_end, cols_in});
     u = u_end;
   }
+  return runs;
+}
+
+// Eq. 9 for every column of one row whose windows hold rows_in rows.
+void combineRow(int window, const ColumnSums& cs, std::size_t pad, const std::vector<ColumnRun>& runs, int channels,
+                int rows_in, float* mean, float* m4) {
+  for (const ColumnRun& r : runs)
+    combineRun(window, cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, channels,
+               static_cast<std::size_t>(r.u0) * channels, static_cast<std::size_t>(r.u1) * channels,
+               static_cast<std::int64_t>(rows_in) * r.cols_in, mean, m4, static_cast<std::size_t>(r.u0) * channels);
 }
 
 }  // namespace
@@ -235,29 +252,39 @@ void MomentImageOptions::validate() const {
 struct MomentKernel::Workspace {
   std::vector<ColumnSums> sums;  // one per band (dense) or per chunk of grid rows (sparse)
   std::size_t padded = 0;        // length of each column-sum array
-  // Sparse: per grid row, the moments at every pixel of that row, horizontally interpolated.
-  std::vector<float> row_mean, row_m4;
-  std::vector<float> chunk_mean, chunk_m4;  // per chunk: one grid row's moments at every column
+  std::vector<ColumnRun> runs;   // columnRuns(width, window)
+  // Sparse, per chunk: one grid row's moments at every column (kRowBuffers rows: the combined row, and
+  // the previous and the current grid row interpolated horizontally; mean and m4 each).
+  static constexpr std::size_t kRowBuffers = 6;
+  std::vector<float> rows;
   std::vector<int> grid_u, grid_v;
   // Per column-channel of a row: where its left and right grid values are, and the right one's weight.
   std::vector<std::int32_t> ia, ib;
   std::vector<float> weight;
-  int width = -1, height = -1, channels = -1;
+  int width = -1, height = -1, channels = -1, window = -1, step = -1;
 
-  void prepare(const ImageView8& image, int window, int step, std::size_t slots) {
-    const int h = window / 2;
+  float* row(std::size_t slot, std::size_t k) {
+    const std::size_t n = static_cast<std::size_t>(width) * channels;
+    return rows.data() + (slot * kRowBuffers + k) * n;
+  }
+
+  void prepare(const ImageView8& image, int window_px, int step_px, std::size_t slots, bool sparse) {
+    const int h = window_px / 2;
     const std::size_t padded_now = static_cast<std::size_t>(image.width + 2 * h) * image.channels;
-    if (image.width != width || image.height != height || image.channels != channels ||
-        padded_now != padded || sums.size() < slots) {
+    const std::size_t row_values = static_cast<std::size_t>(image.width) * image.channels;
+    if (image.width != width || image.height != height || image.channels != channels || window_px != window ||
+        step_px != step || padded_now != padded) {
       width = image.width;
       height = image.height;
       channels = image.channels;
+      window = window_px;
+      step = step_px;
       padded = padded_now;
-      sums.resize(std::max(sums.size(), slots));
-      for (auto& s : sums) s.resize(padded);
+      sums.clear();
+      rows.clear();
+      runs = columnRuns(width, window);
       grid_u = gridCoordinates(width, step);
       grid_v = gridCoordinates(height, step);
-      const std::size_t row_values = static_cast<std::size_t>(width) * channels;
       ia.assign(row_values, 0);
       ib.assign(row_values, 0);
       weight.assign(row_values, 0.0f);
@@ -273,12 +300,13 @@ struct MomentKernel::Workspace {
             weight[i] = t;
           }
         }
-      const std::size_t row = static_cast<std::size_t>(width) * channels;
-      row_mean.assign(grid_v.size() * row, 0.0f);
-      row_m4.assign(grid_v.size() * row, 0.0f);
-      chunk_mean.assign(std::max(sums.size(), slots) * row, 0.0f);
-      chunk_m4.assign(chunk_mean.size(), 0.0f);
     }
+    if (sums.size() < slots) {
+      sums.resize(slots);
+      for (auto& cs : sums)
+        if (cs.c1.size() != padded) cs.resize(padded);
+    }
+    if (sparse && rows.size() < slots * kRowBuffers * row_values) rows.assign(slots * kRowBuffers * row_values, 0.0f);
   }
 };
 
@@ -306,7 +334,7 @@ void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
   checkView(image);
   const int W = image.width, H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
   const std::size_t bands = static_cast<std::size_t>((H + kBandRows - 1) / kBandRows);
-  ws_->prepare(image, K, options_.grid_step_px, bands);
+  ws_->prepare(image, K, options_.grid_step_px, bands, false);
   shape(out, image);
   const std::size_t row_len = static_cast<std::size_t>(W) * C;
   const std::size_t pad = static_cast<std::size_t>(h) * C;
@@ -328,7 +356,7 @@ void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
               const int rows_in = clippedCount(v, h, H);
               float* mean = out.mean.data() + static_cast<std::size_t>(v) * row_len;
               float* m4 = out.moment4.data() + static_cast<std::size_t>(v) * row_len;
-              combineRow(K, cs, pad, W, C, rows_in, mean, m4);
+              combineRow(K, cs, pad, ws.runs, C, rows_in, mean, m4);
               if (v + 1 < r1) {
                 const int add = v + h + 1, sub = v - h;
                 updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
@@ -343,81 +371,72 @@ void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
 
 void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
   checkView(image);
-  const int W = image.width, H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
+  const int H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
   const int step = options_.grid_step_px;
-  // Slots of column sums: one per chunk of grid rows, a fixed partition whatever the thread count.
-  const std::size_t grid_rows = MomentKernel::gridCoordinates(H, step).size();
-  constexpr std::size_t kChunkRows = 8;
-  const std::size_t chunks = (grid_rows + kChunkRows - 1) / kChunkRows;
-  ws_->prepare(image, K, step, chunks);
+  // Chunks of grid intervals (the rows from one grid row to the next), a fixed partition whatever the
+  // thread count. A chunk slides its own column sums from grid row to grid row, computes eq. 9 on each
+  // grid row, interpolates it horizontally, and blends every output row of its intervals from the two
+  // grid rows around it while they are in cache (the paper's saving: eq. 9 on the grid rows only).
+  const std::size_t intervals = gridCount(H, step) - 1;  // gridCoordinates gives >= 2 coordinates
+  constexpr std::size_t kChunkIntervals = 8;
+  const std::size_t chunks = (intervals + kChunkIntervals - 1) / kChunkIntervals;
+  ws_->prepare(image, K, step, chunks, true);
   shape(out, image);
   Workspace& ws = *ws_;
-  const std::size_t row_len = static_cast<std::size_t>(W) * C;
+  const std::size_t row_len = static_cast<std::size_t>(image.width) * C;
   const std::size_t pad = static_cast<std::size_t>(h) * C;
   auto rowPtr = [&](int v) { return image.data + static_cast<std::ptrdiff_t>(v) * image.stride_bytes; };
+  auto addRows = [&](ColumnSums& cs, int v) {  // the column sums of the window of row v, from zero
+    cs.clear();
+    for (int r = std::max(0, v - h); r <= std::min(H - 1, v + h); ++r)
+      updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad, rowPtr(r),
+                    nullptr, row_len);
+  };
 
   arena_->execute([&] {
-    // 1. Each grid row: column sums over its window rows, eq. 9 at the grid columns, then the row
-    //    interpolated horizontally.
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, chunks, 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
             ColumnSums& cs = ws.sums[chunk];
-            const std::size_t g0 = chunk * kChunkRows, g1 = std::min(grid_rows, g0 + kChunkRows);
-            for (std::size_t g = g0; g < g1; ++g) {
+            float *cmean = ws.row(chunk, 0), *cm4 = ws.row(chunk, 1);
+            float *prev_mean = ws.row(chunk, 2), *prev_m4 = ws.row(chunk, 3);
+            float *cur_mean = ws.row(chunk, 4), *cur_m4 = ws.row(chunk, 5);
+            const std::size_t i0 = chunk * kChunkIntervals, i1 = std::min(intervals, i0 + kChunkIntervals);
+            // Grid row g (eq. 9 at every column, then the grid columns interpolated), the column sums
+            // moved from grid row `from` (-1: built from zero).
+            auto gridRow = [&](std::size_t g, int from, float* mean, float* m4) {
               const int v = ws.grid_v[g];
-              if (g == g0 || ws.grid_v[g - 1] >= v) {
-                cs.clear();
-                for (int r = std::max(0, v - h); r <= std::min(H - 1, v + h); ++r)
-                  updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
-                                rowPtr(r), nullptr, row_len);
+              if (from < 0 || from >= v || v - from >= K) {
+                addRows(cs, v);
               } else {
-                // Move the window from the previous grid row: add and remove whole rows (or, when the
-                // windows do not overlap, rebuild it).
-                const int pv = ws.grid_v[g - 1];
-                if (v - pv >= K) {
-                  cs.clear();
-                  for (int r = std::max(0, v - h); r <= std::min(H - 1, v + h); ++r)
-                    updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad,
-                                  cs.c4.data() + pad, rowPtr(r), nullptr, row_len);
-                } else {
-                  for (int r = pv + 1; r <= v; ++r) {
-                    const int add = r + h, sub = r - h - 1;
-                    updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad,
-                                  cs.c4.data() + pad, add < H ? rowPtr(add) : nullptr,
-                                  sub >= 0 ? rowPtr(sub) : nullptr, row_len);
-                  }
+                for (int r = from + 1; r <= v; ++r) {
+                  const int add = r + h, sub = r - h - 1;
+                  updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
+                                add < H ? rowPtr(add) : nullptr, sub >= 0 ? rowPtr(sub) : nullptr, row_len);
                 }
               }
-              float* cmean = ws.chunk_mean.data() + chunk * row_len;
-              float* cm4 = ws.chunk_m4.data() + chunk * row_len;
-              combineRow(K, cs, pad, W, C, clippedCount(v, h, H), cmean, cm4);
-              interpolateRow(cmean, ws.ia.data(), ws.ib.data(), ws.weight.data(), ws.row_mean.data() + g * row_len,
-                             row_len);
-              interpolateRow(cm4, ws.ia.data(), ws.ib.data(), ws.weight.data(), ws.row_m4.data() + g * row_len,
-                             row_len);
-            }
-          }
-        },
-        tbb::simple_partitioner());
-    // 2. Every row: the two grid rows around it blended.
-    const std::size_t bands = static_cast<std::size_t>((H + kBandRows - 1) / kBandRows);
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, bands, 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          std::size_t g = 0;
-          for (std::size_t b = range.begin(); b != range.end(); ++b) {
-            const int r0 = static_cast<int>(b) * kBandRows, r1 = std::min(H, r0 + kBandRows);
-            for (int v = r0; v < r1; ++v) {
-              while (g + 2 < ws.grid_v.size() && ws.grid_v[g + 1] <= v) ++g;
-              const int va = ws.grid_v[g], vb = ws.grid_v[g + 1];
-              const float t = vb > va ? static_cast<float>(v - va) / static_cast<float>(vb - va) : 0.0f;
-              const std::size_t o = static_cast<std::size_t>(v) * row_len;
-              blendRows(ws.row_mean.data() + g * row_len, ws.row_mean.data() + (g + 1) * row_len, t,
-                        out.mean.data() + o, row_len);
-              blendRows(ws.row_m4.data() + g * row_len, ws.row_m4.data() + (g + 1) * row_len, t,
-                        out.moment4.data() + o, row_len);
+              combineRow(K, cs, pad, ws.runs, C, clippedCount(v, h, H), cmean, cm4);
+              interpolateRow(cmean, ws.ia.data(), ws.ib.data(), ws.weight.data(), mean, row_len);
+              interpolateRow(cm4, ws.ia.data(), ws.ib.data(), ws.weight.data(), m4, row_len);
+            };
+            gridRow(i0, -1, prev_mean, prev_m4);
+            for (std::size_t i = i0; i < i1; ++i) {
+              const int va = ws.grid_v[i], vb = ws.grid_v[i + 1];
+              gridRow(i + 1, va, cur_mean, cur_m4);
+              for (int v = va; v < vb; ++v) {  // t = 0 at va: the grid row exactly
+                const float t = static_cast<float>(v - va) / static_cast<float>(vb - va);
+                const std::size_t o = static_cast<std::size_t>(v) * row_len;
+                blendRows(prev_mean, cur_mean, t, out.mean.data() + o, row_len);
+                blendRows(prev_m4, cur_m4, t, out.moment4.data() + o, row_len);
+              }
+              if (i + 1 == intervals) {  // the last row is the last grid row
+                const std::size_t o = static_cast<std::size_t>(vb) * row_len;
+                std::copy(cur_mean, cur_mean + row_len, out.mean.data() + o);
+                std::copy(cur_m4, cur_m4 + row_len, out.moment4.data() + o);
+              }
+              std::swap(prev_mean, cur_mean);
+              std::swap(prev_m4, cur_m4);
             }
           }
         },
