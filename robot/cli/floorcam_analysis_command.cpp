@@ -297,6 +297,8 @@ cv::Mat sampleRegionFilled(const cv::Mat& free_mask) {
 struct EvaluateArgs {
   std::string json_path;
   int frames_per_texture = 4;
+  int threads = 1;  // of the moment kernel; the analysis target (< 5 ms) is for one thread
+  int reps = 3;     // analyses per frame, the fastest timed (every one gives the same result)
   unsigned seed = 1;
   std::string camera = "default";
 };
@@ -311,6 +313,14 @@ std::vector<sim::Box> randomBoxes(std::mt19937& rng) {
 
 int runEvaluate(const EvaluateArgs& a) {
   if (a.frames_per_texture < 1) throw InvalidArgument("--frames must be >= 1");
+  if (a.threads < 0) throw InvalidArgument("--threads must be >= 0");
+  if (a.reps < 1) throw InvalidArgument("--reps must be >= 1");
+  // One analyzer for every frame (they are all of the camera's size): its first analysis is the cold
+  // one (workspace and output pages touched for the first time), reported as first_analyze_ms.
+  floorcam::FloorAnalysisOptions analysis_options;
+  analysis_options.moments.threads = a.threads;
+  floorcam::FloorAnalyzer analyzer(analysis_options);
+  double first_ms = -1.0, stage_sum[5] = {0, 0, 0, 0, 0};
   const sim::FloorCameraModel cam = sim::floorCameraPreset(a.camera);
   json per_texture = json::array();
   double mask_sum = 0, poly_sum = 0, ms_sum = 0, ff_err_max = 0, calib_err_max = 0, grid_sum = 0;
@@ -350,7 +360,6 @@ int runEvaluate(const EvaluateArgs& a) {
     }
     calib_err_max = std::max(calib_err_max, calib_err);
     // 2. Frames with boxes: masks, polygons; 3. the same frames mapped with the estimated and the true masks.
-    floorcam::FloorAnalyzer analyzer;
     VoteGrid grid_est, grid_true;
     double tex_mask = 0, tex_poly = 0;
     for (int f = 0; f < a.frames_per_texture; ++f) {
@@ -360,7 +369,21 @@ int runEvaluate(const EvaluateArgs& a) {
       for (auto& b : scene.boxes) b.center = pose.apply(b.center);
       ro.noise_seed = static_cast<unsigned>(1000 + f);
       const auto frame = sim::renderFloorCamera(scene, pose, cam, ro);
-      const floorcam::FloorAnalysis r = analyzer.analyze(frame.image);
+      floorcam::FloorAnalysis r = analyzer.analyze(frame.image);
+      if (first_ms < 0) {
+        first_ms = r.analyze_ms;
+        r = analyzer.analyze(frame.image);
+      }
+      double stages[5] = {r.stage_ms.moments, r.stage_ms.hsl, r.stage_ms.threshold, r.stage_ms.filtering,
+                          r.stage_ms.polygon};
+      for (int rep = 1; rep < a.reps; ++rep) {
+        const floorcam::FloorAnalysis again = analyzer.analyze(frame.image);
+        r.analyze_ms = std::min(r.analyze_ms, again.analyze_ms);
+        const double st[5] = {again.stage_ms.moments, again.stage_ms.hsl, again.stage_ms.threshold,
+                              again.stage_ms.filtering, again.stage_ms.polygon};
+        for (int k = 0; k < 5; ++k) stages[k] = std::min(stages[k], st[k]);
+      }
+      for (int k = 0; k < 5; ++k) stage_sum[k] += stages[k];
       const std::vector<Vec2> poly = floorcam::polygonToFloor(r.polygon_px, calib);
       const double mi = maskIoU(r.mask, frame.free_mask);
       const double pi = maskIoU(floorcam::polygonMask(poly, seq.truth), sampleRegionFilled(frame.free_mask));
@@ -389,6 +412,13 @@ int runEvaluate(const EvaluateArgs& a) {
             {"polygon_iou", poly_sum / static_cast<double>(n)},
             {"grid_iou", grid_sum / static_cast<double>(n_tex)},
             {"analyze_ms", ms_sum / static_cast<double>(n)},
+            {"first_analyze_ms", first_ms},
+            {"analyze_threads", analyzer.threads()},
+            {"analyze_reps", a.reps},
+            {"stage_ms",
+             {{"moments", stage_sum[0] / static_cast<double>(n)}, {"hsl", stage_sum[1] / static_cast<double>(n)},
+              {"threshold", stage_sum[2] / static_cast<double>(n)}, {"filtering", stage_sum[3] / static_cast<double>(n)},
+              {"polygon_px", stage_sum[4] / static_cast<double>(n)}}},
             {"free_fraction_max_err", ff_err_max},
             {"frames", n},
             {"camera", a.camera},
@@ -458,11 +488,16 @@ void addFloorcamAnalysisCommands(CLI::App& group, FloorcamAction& action) {
       "error of CAMERA.md's acceptance, floor points within 2 m ahead); frames with three random boxes are\n"
       "analyzed (mask_iou against the true free floor; polygon_iou: the polygon drawn through the true\n"
       "calibration against the true region holding the sample, holes filled) and mapped with the\n"
-      "estimated and with the true masks (grid_iou: free cells of the two vote grids). Prints JSON with\n"
-      "the means (and per texture); --json also writes it.");
+      "estimated and with the true masks (grid_iou: free cells of the two vote grids). analyze_ms: the\n"
+      "mean over frames of each frame's fastest of --reps analyses at --threads (stage_ms: its parts);\n"
+      "first_analyze_ms: the cold first analysis. Prints JSON with the means (and per texture); --json\n"
+      "also writes it.");
   ev->add_option("--json", ea->json_path, "also write the JSON here");
   ev->add_option("--frames", ea->frames_per_texture, "frames per texture")->capture_default_str();
   ev->add_option("--seed", ea->seed, "texture and box seed")->capture_default_str();
+  ev->add_option("--threads", ea->threads, "threads of the moment kernel (0: all cores)")->capture_default_str();
+  ev->add_option("--reps", ea->reps, "analyses per frame; analyze_ms is the mean of each frame's fastest")
+      ->capture_default_str();
   ev->add_option("--camera", ea->camera, "camera preset: default, wide or tele")->capture_default_str();
   ev->callback([ea, &action] { action = [ea] { return runEvaluate(*ea); }; });
 }

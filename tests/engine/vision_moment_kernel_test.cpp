@@ -154,6 +154,51 @@ TEST(MomentKernel, SparseEqualsDenseOnGridPoints) {
   expectIdentical(dense, sparse, "sparse with step 1");
 }
 
+// Off the grid, the sparse kernel is the bilinear interpolation of the dense kernel's grid values,
+// computed here independently (along the grid rows first, then between them), value for value. Sizes
+// and steps whose grid rows fall in several of the kernel's chunks, the last interval shorter.
+TEST(MomentKernel, SparseIsBilinearBetweenDenseGridValues) {
+  struct Case {
+    int w, h, window, step, threads;
+  };
+  const Case cases[] = {{101, 139, 7, 4, 1}, {64, 97, 5, 5, 3}, {37, 200, 3, 2, 2}, {23, 1, 7, 4, 1}, {1, 29, 7, 3, 1}};
+  unsigned seed = 90;
+  for (const Case& c : cases) {
+    const TestImage img = randomImage(c.w, c.h, 3, seed++);
+    MomentImage dense, sparse;
+    MomentKernel({c.window, 1, 1}).dense(img.view, dense);
+    MomentKernel({c.window, c.step, c.threads}).sparse(img.view, sparse);
+    const auto gu = MomentKernel::gridCoordinates(c.w, c.step), gv = MomentKernel::gridCoordinates(c.h, c.step);
+    // Which interval a coordinate lies in, and its weight there (the last coordinate: the end of the
+    // last interval).
+    auto locate = [](const std::vector<int>& g, int x, std::size_t& j, float& t) {
+      j = 0;
+      while (j + 2 < g.size() && g[j + 1] <= x) ++j;
+      t = g[j + 1] > g[j] ? static_cast<float>(x - g[j]) / static_cast<float>(g[j + 1] - g[j]) : 0.0f;
+    };
+    for (const bool m4 : {false, true}) {
+      const std::vector<float>& d = m4 ? dense.moment4 : dense.mean;
+      const std::vector<float>& s = m4 ? sparse.moment4 : sparse.mean;
+      for (int v = 0; v < c.h; ++v)
+        for (int u = 0; u < c.w; ++u)
+          for (int ch = 0; ch < 3; ++ch) {
+            std::size_t ju = 0, jv = 0;
+            float tu = 0, tv = 0;
+            locate(gu, u, ju, tu);
+            locate(gv, v, jv, tv);
+            auto along = [&](int y) {  // the grid row y interpolated at column u
+              return d[dense.index(gu[ju], y, ch)] * (1.0f - tu) + d[dense.index(gu[ju + 1], y, ch)] * tu;
+            };
+            const float a = along(gv[jv]), b = along(gv[jv + 1]);
+            // The last row is the last grid row itself; elsewhere the blend (t = 0 on a grid row).
+            const float expect = (v == c.h - 1) ? b : a * (1.0f - tv) + b * tv;
+            ASSERT_EQ(s[sparse.index(u, v, ch)], expect)
+                << (m4 ? "m4" : "mean") << " at " << u << "," << v << " case " << c.w << "x" << c.h;
+          }
+    }
+  }
+}
+
 TEST(MomentKernel, IdenticalAtEveryThreadCount) {
   const TestImage img = randomImage(211, 307, 3, 11);
   MomentImage dense1, sparse1;
