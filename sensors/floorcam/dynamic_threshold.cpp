@@ -156,9 +156,12 @@ LightnessSurface fitLightness(const cv::Mat& l, const cv::Mat& mask, int stride,
     for (int u = 0; u < l.cols; u += stride) {
       if (!mp[u]) continue;
       const double x = 2.0 * u / std::max(1, l.cols - 1) - 1.0;
-      const Eigen::Matrix<double, 6, 1> phi(1.0, x, y, x * x, x * y, y * y);
-      A.selfadjointView<Eigen::Lower>().rankUpdate(phi);
-      b += phi * lp[u];
+      // A += phi phi^T (lower triangle) and b += phi l, written out: the products and the order of the
+      // sums are those of Eigen's rankUpdate, without its per-call overhead.
+      const double phi[6] = {1.0, x, y, x * x, x * y, y * y};
+      for (int j = 0; j < 6; ++j)
+        for (int i = j; i < 6; ++i) A(i, j) += phi[j] * phi[i];
+      for (int i = 0; i < 6; ++i) b(i) += phi[i] * lp[u];
       ++n;
     }
   }
