@@ -333,7 +333,10 @@ std::vector<int> MomentKernel::gridCoordinates(int size, int step) {
 void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
   checkView(image);
   const int W = image.width, H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
-  const std::size_t bands = static_cast<std::size_t>((H + kBandRows - 1) / kBandRows);
+  // Bands of rows; one band on one thread (a band re-sums window_px rows at its start). Every value is
+  // the same integer computation whatever the banding, so the output is identical at every thread count.
+  const int band_rows = threads() == 1 ? H : kBandRows;
+  const std::size_t bands = static_cast<std::size_t>((H + band_rows - 1) / band_rows);
   ws_->prepare(image, K, options_.grid_step_px, bands, false);
   shape(out, image);
   const std::size_t row_len = static_cast<std::size_t>(W) * C;
@@ -348,7 +351,7 @@ void MomentKernel::dense(const ImageView8& image, MomentImage& out) {
           for (std::size_t b = range.begin(); b != range.end(); ++b) {
             ColumnSums& cs = ws.sums[b];
             cs.clear();
-            const int r0 = static_cast<int>(b) * kBandRows, r1 = std::min(H, r0 + kBandRows);
+            const int r0 = static_cast<int>(b) * band_rows, r1 = std::min(H, r0 + band_rows);
             for (int v = std::max(0, r0 - h); v <= std::min(H - 1, r0 + h); ++v)
               updateColumns(cs.c1.data() + pad, cs.c2.data() + pad, cs.c3.data() + pad, cs.c4.data() + pad,
                             rowPtr(v), nullptr, row_len);
@@ -373,13 +376,14 @@ void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
   checkView(image);
   const int H = image.height, C = image.channels, K = options_.window_px, h = K / 2;
   const int step = options_.grid_step_px;
-  // Chunks of grid intervals (the rows from one grid row to the next), a fixed partition whatever the
-  // thread count. A chunk slides its own column sums from grid row to grid row, computes eq. 9 on each
+  // Chunks of grid intervals (the rows from one grid row to the next). A chunk slides its own column sums from grid row to grid row, computes eq. 9 on each
   // grid row, interpolates it horizontally, and blends every output row of its intervals from the two
   // grid rows around it while they are in cache (the paper's saving: eq. 9 on the grid rows only).
   const std::size_t intervals = gridCount(H, step) - 1;  // gridCoordinates gives >= 2 coordinates
-  constexpr std::size_t kChunkIntervals = 8;
-  const std::size_t chunks = (intervals + kChunkIntervals - 1) / kChunkIntervals;
+  // A chunk computes its first grid row again (the previous chunk's last): one chunk on one thread.
+  // The grid rows are exact whether slid or rebuilt, so the output is identical at every thread count.
+  const std::size_t chunk_intervals = threads() == 1 ? intervals : 8;
+  const std::size_t chunks = (intervals + chunk_intervals - 1) / chunk_intervals;
   ws_->prepare(image, K, step, chunks, true);
   shape(out, image);
   Workspace& ws = *ws_;
@@ -402,7 +406,7 @@ void MomentKernel::sparse(const ImageView8& image, MomentImage& out) {
             float *cmean = ws.row(chunk, 0), *cm4 = ws.row(chunk, 1);
             float *prev_mean = ws.row(chunk, 2), *prev_m4 = ws.row(chunk, 3);
             float *cur_mean = ws.row(chunk, 4), *cur_m4 = ws.row(chunk, 5);
-            const std::size_t i0 = chunk * kChunkIntervals, i1 = std::min(intervals, i0 + kChunkIntervals);
+            const std::size_t i0 = chunk * chunk_intervals, i1 = std::min(intervals, i0 + chunk_intervals);
             // Grid row g (eq. 9 at every column, then the grid columns interpolated), the column sums
             // moved from grid row `from` (-1: built from zero).
             auto gridRow = [&](std::size_t g, int from, float* mean, float* m4) {

@@ -20,7 +20,10 @@
 // grid_step_px-th row and column, plus the last row and column) and bilinearly interpolated in
 // between; on the grid points they equal the dense kernel exactly.
 //
-// Parallel (oneTBB, the kernel's own task_arena): rows in bands; each band slides its own column sums.
+// Parallel (oneTBB, the kernel's own task_arena): rows in bands (one band at one thread); each band
+// slides its own column sums. Every value is the same exact integer computation whatever the banding,
+// so the output is identical at every thread count. The sparse kernel blends each band's output rows
+// from the two grid rows around them while those are in cache.
 // The workspace is kept between calls: after the first frame of a size, a frame allocates nothing.
 #include <cstddef>
 #include <cstdint>
