@@ -40,7 +40,7 @@ add_library(selfloc_robot
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors CLI11::CLI11 nlohmann_json::nlohmann_json
-                      PRIVATE ZLIB::ZLIB yaml-cpp fmt::fmt)
+                      PRIVATE yaml-cpp fmt::fmt)
 
 # Cooperative localization over DDS (robot/coop/): the message type from IDL (idlc), the shipped Cyclone
 # configuration compiled in as a string.

@@ -1,6 +1,6 @@
 #include "robot/io/map_io.h"
 
-#include <zlib.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <array>
@@ -11,6 +11,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -36,20 +39,6 @@ std::string number(double v) {
   return s;
 }
 
-// A YAML scalar: plain when it is made of safe characters only, otherwise double-quoted.
-std::string yamlScalar(const std::string& s) {
-  const bool plain = !s.empty() && s.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                                       "0123456789._/-+") == std::string::npos &&
-                     s.front() != '-';
-  if (plain) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') q += '\\';
-    q += c;
-  }
-  return q + "\"";
-}
-
 // The cell rectangle a picture covers: the grid's bounds (one cell at the origin for an empty grid).
 struct CellRect {
   CellIndex lo, hi;
@@ -63,108 +52,19 @@ CellRect gridRect(const VoteGrid& grid) {
   return {lo, {lo.x + grid.width() - 1, lo.y + grid.height() - 1}};
 }
 
-// ---- PNG ------------------------------------------------------------------------------------------
-
-void putBe32(std::string& out, std::uint32_t v) {
-  out += static_cast<char>((v >> 24) & 0xff);
-  out += static_cast<char>((v >> 16) & 0xff);
-  out += static_cast<char>((v >> 8) & 0xff);
-  out += static_cast<char>(v & 0xff);
-}
-
-void putChunk(std::string& out, const char type[4], const std::string& data) {
-  putBe32(out, static_cast<std::uint32_t>(data.size()));
-  out.append(type, 4);
-  out += data;
-  uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(type), 4);
-  crc = crc32_z(crc, reinterpret_cast<const Bytef*>(data.data()), data.size());
-  putBe32(out, static_cast<std::uint32_t>(crc));
-}
-
-// 8-bit RGB, no interlace; `rgb` is height rows of width * 3 bytes, top row first.
-std::string encodePng(long width, long height, const std::vector<std::uint8_t>& rgb) {
-  const std::size_t row = static_cast<std::size_t>(width) * 3;
-  std::string raw;
-  raw.reserve((row + 1) * static_cast<std::size_t>(height));
-  for (long y = 0; y < height; ++y) {
-    raw += '\0';  // filter type 0 (None)
-    raw.append(reinterpret_cast<const char*>(rgb.data()) + static_cast<std::size_t>(y) * row, row);
-  }
-  uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
-  std::string packed(packed_size, '\0');
-  if (compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(raw.data()),
-                static_cast<uLong>(raw.size()), Z_DEFAULT_COMPRESSION) != Z_OK)
-    throw IoError("cannot compress the PNG image data");
-  packed.resize(packed_size);
-
-  std::string png = "\x89PNG\r\n\x1a\n";
-  std::string ihdr;
-  putBe32(ihdr, static_cast<std::uint32_t>(width));
-  putBe32(ihdr, static_cast<std::uint32_t>(height));
-  ihdr += '\x08';  // bit depth
-  ihdr += '\x02';  // colour type: RGB
-  ihdr += '\0';    // compression: deflate
-  ihdr += '\0';    // filter method 0
-  ihdr += '\0';    // no interlace
-  putChunk(png, "IHDR", ihdr);
-  putChunk(png, "IDAT", packed);
-  putChunk(png, "IEND", "");
-  return png;
-}
-
-struct Rgb {
-  std::uint8_t r, g, b;
-};
-constexpr Rgb kFreeColour{245, 245, 245};
-constexpr Rgb kObstacleColour{35, 35, 35};
-constexpr Rgb kUnknownColour{150, 150, 150};
-constexpr Rgb kTrajectoryColour{30, 100, 230};
-constexpr Rgb kStartColour{0, 170, 0};
-constexpr Rgb kEndColour{220, 30, 30};
-
-class Canvas {
- public:
-  Canvas(long w, long h) : w_(w), h_(h), px_(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3) {}
-  void set(long x, long y, Rgb c) {
-    if (x < 0 || y < 0 || x >= w_ || y >= h_) return;
-    const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(x)) * 3;
-    px_[i] = c.r;
-    px_[i + 1] = c.g;
-    px_[i + 2] = c.b;
-  }
-  void square(long x, long y, long radius, Rgb c) {
-    for (long dy = -radius; dy <= radius; ++dy)
-      for (long dx = -radius; dx <= radius; ++dx) set(x + dx, y + dy, c);
-  }
-  // Bresenham, with a square brush of the given radius.
-  void line(long x0, long y0, long x1, long y1, long radius, Rgb c) {
-    const long dx = std::abs(x1 - x0), dy = -std::abs(y1 - y0);
-    const long sx = x0 < x1 ? 1 : -1, sy = y0 < y1 ? 1 : -1;
-    long err = dx + dy;
-    for (;;) {
-      square(x0, y0, radius, c);
-      if (x0 == x1 && y0 == y1) break;
-      const long e2 = 2 * err;
-      if (e2 >= dy) {
-        err += dy;
-        x0 += sx;
-      }
-      if (e2 <= dx) {
-        err += dx;
-        y0 += sy;
-      }
-    }
-  }
-  const std::vector<std::uint8_t>& pixels() const { return px_; }
-
- private:
-  long w_, h_;
-  std::vector<std::uint8_t> px_;
-};
+// The picture's colours, in OpenCV's BGR order.
+const cv::Vec3b kFreeColour{245, 245, 245};
+const cv::Vec3b kObstacleColour{35, 35, 35};
+const cv::Vec3b kUnknownColour{150, 150, 150};
+const cv::Scalar kTrajectoryColour{230, 100, 30};
+const cv::Scalar kStartColour{0, 170, 0};
+const cv::Scalar kEndColour{30, 30, 220};
 
 }  // namespace
 
 void writeMapServer(const VoteGrid& grid, const std::string& yaml_path, const std::string& pgm_path) {
+  // The PGM is written by hand, not with cv::imwrite: OpenCV's encoder puts "# Generated by OpenCV
+  // <version>" into the header, so the bytes of map.pgm would depend on the OpenCV release.
   const CellRect rect = gridRect(grid);
   const long w = rect.width(), h = rect.height();
   std::string pgm = "P5\n" + std::to_string(w) + " " + std::to_string(h) + "\n255\n";
@@ -189,16 +89,21 @@ void writeMapServer(const VoteGrid& grid, const std::string& yaml_path, const st
   }
   writeFileAtomically(pgm_file.string(), pgm);
 
+  // Numbers go in as text of number(): the emitter's own double formatting prints 17 digits.
   const Vec2 o = grid.cellCorner(rect.lo);
-  std::string y;
-  y += "image: " + yamlScalar(image_field) + "\n";
-  y += "mode: trinary\n";
-  y += "resolution: " + number(grid.resolution()) + "\n";
-  y += "origin: [" + number(o.x()) + ", " + number(o.y()) + ", 0.0]\n";
-  y += "negate: 0\n";
-  y += "occupied_thresh: 0.65\n";
-  y += "free_thresh: 0.196\n";
-  writeFileAtomically(yaml_path, y);
+  YAML::Emitter y;
+  y << YAML::BeginMap;
+  y << YAML::Key << "image" << YAML::Value << image_field;  // quoted by the emitter when it must be
+  y << YAML::Key << "mode" << YAML::Value << "trinary";
+  y << YAML::Key << "resolution" << YAML::Value << number(grid.resolution());
+  y << YAML::Key << "origin" << YAML::Value << YAML::Flow << YAML::BeginSeq << number(o.x()) << number(o.y()) << "0.0"
+    << YAML::EndSeq;
+  y << YAML::Key << "negate" << YAML::Value << 0;
+  y << YAML::Key << "occupied_thresh" << YAML::Value << "0.65";
+  y << YAML::Key << "free_thresh" << YAML::Value << "0.196";
+  y << YAML::EndMap;
+  if (!y.good()) throw IoError(yaml_path + ": cannot write the map YAML: " + y.GetLastError());
+  writeFileAtomically(yaml_path, std::string(y.c_str()) + "\n");
 }
 
 void writeMapPng(const VoteGrid& grid, const std::vector<Pose2>& trajectory, const std::string& path, int scale) {
@@ -221,14 +126,16 @@ void writeMapPng(const VoteGrid& grid, const std::vector<Pose2>& trajectory, con
   if (pixels > static_cast<double>(std::size_t{1} << 28))
     throw InvalidArgument("map picture: " + std::to_string(rect.width() * scale) + " x " +
                           std::to_string(rect.height() * scale) + " pixels is too large");
-  const long W = rect.width() * scale, H = rect.height() * scale;
+  // Both sides are at most 2^28 pixels here, so they fit an int (OpenCV's coordinates).
+  const int W = static_cast<int>(rect.width() * scale), H = static_cast<int>(rect.height() * scale);
 
-  Canvas canvas(W, H);
-  for (long py = 0; py < H; ++py) {
+  cv::Mat img(H, W, CV_8UC3);
+  for (int py = 0; py < H; ++py) {
     const long cy = rect.hi.y - py / scale;
-    for (long px = 0; px < W; ++px) {
+    cv::Vec3b* row = img.ptr<cv::Vec3b>(py);
+    for (int px = 0; px < W; ++px) {
       const CellState s = grid.state(rect.lo.x + px / scale, cy);
-      canvas.set(px, py, s == CellState::Free ? kFreeColour : s == CellState::Obstacle ? kObstacleColour : kUnknownColour);
+      row[px] = s == CellState::Free ? kFreeColour : s == CellState::Obstacle ? kObstacleColour : kUnknownColour;
     }
   }
 
@@ -238,21 +145,28 @@ void writeMapPng(const VoteGrid& grid, const std::vector<Pose2>& trajectory, con
   auto toPixel = [&](const Pose2& p) {
     const double u = (p.x / res - static_cast<double>(rect.lo.x)) * scale;
     const double v = (static_cast<double>(rect.hi.y) + 1.0 - p.y / res) * scale;
-    return std::array<long, 2>{std::clamp(static_cast<long>(std::floor(u)), 0L, W - 1),
-                               std::clamp(static_cast<long>(std::floor(v)), 0L, H - 1)};
+    return cv::Point(std::clamp(static_cast<int>(std::floor(u)), 0, W - 1),
+                     std::clamp(static_cast<int>(std::floor(v)), 0, H - 1));
   };
-  const long brush = scale / 4;
-  for (std::size_t k = 1; k < trajectory.size(); ++k) {
-    const auto a = toPixel(trajectory[k - 1]), b = toPixel(trajectory[k]);
-    canvas.line(a[0], a[1], b[0], b[1], brush, kTrajectoryColour);
-  }
+  // A line scale / 4 pixels either side of its centre (one pixel wide up to scale 3), 8-connected.
+  const int thickness = 2 * (scale / 4) + 1;
+  for (std::size_t k = 1; k < trajectory.size(); ++k)
+    cv::line(img, toPixel(trajectory[k - 1]), toPixel(trajectory[k]), kTrajectoryColour, thickness, cv::LINE_8);
   if (!trajectory.empty()) {
-    const long marker = std::max(2L, static_cast<long>(scale));
-    const auto s = toPixel(trajectory.front()), e = toPixel(trajectory.back());
-    canvas.square(s[0], s[1], marker, kStartColour);
-    canvas.square(e[0], e[1], marker, kEndColour);
+    const int marker = std::max(2, scale);  // squares of 2 * marker + 1 pixels
+    const auto square = [&](const cv::Point& c, const cv::Scalar& colour) {
+      cv::rectangle(img, c - cv::Point(marker, marker), c + cv::Point(marker, marker), colour, cv::FILLED);
+    };
+    square(toPixel(trajectory.front()), kStartColour);
+    square(toPixel(trajectory.back()), kEndColour);
   }
-  writeFileAtomically(path, encodePng(W, H, canvas.pixels()));
+  std::vector<std::uint8_t> png;
+  try {
+    if (!cv::imencode(".png", img, png)) throw IoError(path + ": cannot encode the map picture as PNG");
+  } catch (const cv::Exception& e) {
+    throw IoError(path + ": cannot encode the map picture as PNG: " + e.what());
+  }
+  writeFileAtomically(path, std::string(png.begin(), png.end()));
 }
 
 }  // namespace selfloc
@@ -269,35 +183,31 @@ namespace fs = std::filesystem;
 // The range of a map_server map's resolution and of its coordinates (origin and far corner).
 constexpr double kMinResolution_m = 1e-6, kMaxResolution_m = 1e6, kMaxCoordinate_m = 1e8;
 
-// The YAML of a map_server map is a flat mapping of scalars and one sequence (origin). This reads
-// exactly that subset of YAML: "key: value" lines whose values are plain, single- or double-quoted, or
-// flow sequences "[a, b, c]"; block sequences ("key:" then indented "- a" lines); '#' comments; "---"
-// and "..." document markers. Anything else is a ParseError naming the line, never a guess.
-struct YamlValue {
-  std::string scalar;
-  std::vector<std::string> items;
-  bool is_sequence = false;
-  std::size_t line = 0;
-};
-
+// A map_server YAML, parsed by yaml-cpp: a mapping of scalars and one sequence (origin). Every value
+// keeps the line of its key, so that each error below names the line the value is on.
 struct MapYaml {
+  struct Entry {
+    YAML::Node value;
+    std::size_t line = 0;
+  };
   std::string file;
-  std::map<std::string, YamlValue> values;
+  std::map<std::string, Entry> values;
 
-  const YamlValue* find(const std::string& key) const {
+  const Entry* find(const std::string& key) const {
     const auto it = values.find(key);
     return it == values.end() ? nullptr : &it->second;
   }
-  const YamlValue& require(const std::string& key) const {
-    const YamlValue* v = find(key);
-    if (!v) throw ParseError(file, 0, "missing key '" + key + "'");
-    return *v;
+  const Entry& require(const std::string& key) const {
+    const Entry* e = find(key);
+    if (!e) throw ParseError(file, 0, "missing key '" + key + "'");
+    return *e;
   }
   std::string scalar(const std::string& key) const {
-    const YamlValue& v = require(key);
-    if (v.is_sequence)
-      throw ParseError(file, v.line, key + (v.items.empty() ? ": empty value" : ": expected a single value, got a sequence"));
-    return v.scalar;
+    const Entry& e = require(key);
+    if (e.value.IsNull()) fail(key, "empty value");
+    if (e.value.IsSequence()) fail(key, "expected a single value, got a sequence");
+    if (e.value.IsMap()) fail(key, "a nested mapping is not a map_server value");
+    return e.value.Scalar();
   }
   [[noreturn]] void fail(const std::string& key, const std::string& message) const {
     throw ParseError(file, require(key).line, key + ": " + message);
@@ -307,14 +217,7 @@ struct MapYaml {
 // A map YAML is a few hundred bytes; anything over this is not one (and is not read into memory).
 constexpr std::size_t kMaxYamlBytes = std::size_t{1} << 20;
 
-bool isBlank(char c) { return c == ' ' || c == '\t'; }
-
-std::string trim(const std::string& s) {
-  std::size_t b = 0, e = s.size();
-  while (b < e && isBlank(s[b])) ++b;
-  while (e > b && isBlank(s[e - 1])) --e;
-  return s.substr(b, e - b);
-}
+std::size_t lineOf(const YAML::Mark& m) { return m.is_null() ? 0 : static_cast<std::size_t>(m.line) + 1; }
 
 // Checks what could keep a file from being read, as a ParseError for the whole file (line 0).
 void checkReadable(const std::string& path, const std::string& what) {
@@ -337,112 +240,95 @@ std::string readYamlText(const std::string& path) {
   return data;
 }
 
-// The value text after "key:" or "-", without its comment; a quoted scalar is unquoted. Returns an
-// error message, empty on success.
-std::string parseScalar(const std::string& raw, std::string& out) {
-  const std::string s = trim(raw);
-  out.clear();
-  if (s.empty() || (s[0] != '"' && s[0] != '\'')) {
-    std::size_t cut = s.size();  // a comment starts at a '#' that opens the value or follows a blank
-    for (std::size_t i = 0; i < s.size(); ++i)
-      if (s[i] == '#' && (i == 0 || isBlank(s[i - 1]))) {
-        cut = i;
-        break;
-      }
-    out = trim(s.substr(0, cut));
-    return {};
-  }
-  const char q = s[0];
-  std::size_t i = 1;
-  for (; i < s.size(); ++i) {
-    if (q == '"' && s[i] == '\\' && i + 1 < s.size()) {
-      out += s[++i];  // \" and \\, what writeMapServer writes
-    } else if (s[i] == q) {
-      if (q == '\'' && i + 1 < s.size() && s[i + 1] == '\'') {
-        out += '\'';  // '' is a quote inside a single-quoted scalar
-        ++i;
-      } else {
-        break;
-      }
-    } else {
-      out += s[i];
-    }
-  }
-  if (i >= s.size()) return "unterminated quoted string";
-  const std::string rest = trim(s.substr(i + 1));
-  if (!rest.empty() && rest[0] != '#') return "unexpected text after the quoted string: '" + rest + "'";
-  return {};
+bool isBlank(char c) { return c == ' ' || c == '\t'; }
+
+std::string trim(const std::string& s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && (isBlank(s[b]) || s[b] == '\r')) ++b;
+  while (e > b && (isBlank(s[e - 1]) || s[e - 1] == '\r')) --e;
+  return s.substr(b, e - b);
 }
 
-MapYaml parseMapYaml(const std::string& file, std::string text) {
-  MapYaml y;
-  y.file = file;
-  if (text.empty()) throw ParseError(file, 0, "empty file: not a map_server YAML");
-  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // a UTF-8 byte order mark
-  std::string block_key;  // the last "key:" with nothing after it: "- item" lines may follow
-  std::size_t line_no = 0, pos = 0;
-  while (pos < text.size()) {
+// yaml-cpp marks a syntax error where it noticed it, which for a map_server YAML is often the line
+// after the culprit (a line without "key: " is found out at the next key's colon, an unclosed '[' at
+// the next key). Every top-level line of a valid map YAML is "key: value", "key:", a comment or a
+// document marker, and continuation lines are indented: the first top-level line up to the mark that is
+// none of these, or else the last one before the mark that opens a '[' or '{' it does not close, is
+// the line to name.
+[[noreturn]] void failSyntax(const std::string& file, const std::string& text, const YAML::Exception& e) {
+  const std::size_t mark_line = lineOf(e.mark);
+  std::size_t line_no = 0, open_line = 0;
+  std::string open_key;
+  char open = 0;
+  for (std::size_t pos = 0; pos < text.size() && line_no < std::max<std::size_t>(mark_line, 1);) {
     const std::size_t eol = std::min(text.find('\n', pos), text.size());
-    std::string line = text.substr(pos, eol - pos);
+    const std::string line = text.substr(pos, eol - pos), t = trim(line);
     pos = eol + 1;
     ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    for (const char c : line)
-      if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
-        throw ParseError(file, line_no, "binary data: not a map_server YAML");
-    const std::string t = trim(line);
-    if (t.empty() || t[0] == '#') continue;
-    if (t == "---" || t == "...") {
-      block_key.clear();
-      continue;
+    if (t.empty() || t[0] == '#' || t.rfind("---", 0) == 0 || t.rfind("...", 0) == 0 || isBlank(line[0])) continue;
+    const std::size_t colon = t.find(':');
+    bool key_shaped = false;  // "key:" then a blank or the end of the line
+    for (std::size_t c = colon; c != std::string::npos && !key_shaped; c = t.find(':', c + 1))
+      key_shaped = c > 0 && (c + 1 == t.size() || isBlank(t[c + 1]));
+    if (!key_shaped) throw ParseError(file, line_no, "expected 'key: value', got '" + t + "'");
+    const std::string value = trim(t.substr(colon + 1));
+    if (!value.empty() && (value[0] == '[' || value[0] == '{') &&
+        std::count(value.begin(), value.end(), value[0]) > std::count(value.begin(), value.end(), value[0] == '[' ? ']' : '}')) {
+      open_line = line_no;
+      open_key = trim(t.substr(0, colon));
+      open = value[0];
     }
-    if (isBlank(line[0])) {
-      if (block_key.empty() || t[0] != '-' || (t.size() > 1 && !isBlank(t[1])))
-        throw ParseError(file, line_no, "unexpected indented line (only \"- item\" lines under an empty \"key:\" are read)");
-      std::string item;
-      if (const std::string e = parseScalar(t.substr(1), item); !e.empty()) throw ParseError(file, line_no, block_key + ": " + e);
-      if (item.empty()) throw ParseError(file, line_no, block_key + ": empty item in the sequence");
-      y.values[block_key].items.push_back(item);
-      continue;
-    }
-    block_key.clear();
-    const std::size_t colon = line.find(':');
-    const std::string key = colon == std::string::npos ? std::string() : trim(line.substr(0, colon));
-    if (key.empty() || (colon + 1 < line.size() && !isBlank(line[colon + 1])) ||
-        key.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
-      throw ParseError(file, line_no, "expected 'key: value', got '" + t + "'");
-    if (const YamlValue* dup = y.find(key))
-      throw ParseError(file, line_no, "duplicate key '" + key + "' (first on line " + std::to_string(dup->line) + ")");
-    YamlValue v;
-    v.line = line_no;
-    const std::string raw = trim(line.substr(colon + 1));
-    if (!raw.empty() && raw[0] == '[') {
-      const std::size_t close = raw.find(']');
-      if (close == std::string::npos) throw ParseError(file, line_no, key + ": unterminated '[' sequence");
-      const std::string rest = trim(raw.substr(close + 1));
-      if (!rest.empty() && rest[0] != '#') throw ParseError(file, line_no, key + ": unexpected text after ']'");
-      v.is_sequence = true;
-      const std::string inner = raw.substr(1, close - 1);
-      for (std::size_t from = 0; !trim(inner).empty();) {
-        const std::size_t comma = std::min(inner.find(',', from), inner.size());
-        std::string item;
-        if (const std::string e = parseScalar(inner.substr(from, comma - from), item); !e.empty())
-          throw ParseError(file, line_no, key + ": " + e);
-        if (item.empty()) throw ParseError(file, line_no, key + ": empty item in the sequence");
-        v.items.push_back(item);
-        if (comma == inner.size()) break;
-        from = comma + 1;
-      }
-    } else if (!raw.empty() && raw[0] == '{') {
-      throw ParseError(file, line_no, key + ": a nested mapping is not a map_server value");
-    } else {
-      if (const std::string e = parseScalar(raw, v.scalar); !e.empty()) throw ParseError(file, line_no, key + ": " + e);
-      if (v.scalar.empty() && (raw.empty() || raw[0] == '#')) {
-        v.is_sequence = true;  // "key:" alone opens a block sequence (or is an empty value)
-        block_key = key;
-      }
-    }
-    y.values.emplace(key, std::move(v));
+  }
+  if (open && open_line < mark_line && e.msg.find("flow") != std::string::npos)
+    throw ParseError(file, open_line, open_key + (open == '[' ? ": unterminated '[' sequence" : ": unterminated '{' mapping"));
+  throw ParseError(file, mark_line, "not valid YAML: " + e.msg);
+}
+
+// yaml-cpp ends a double- or single-quoted scalar that is never closed at the end of the file, taking
+// the rest of the file into it; a map_server value is on one line, so a quote that does not close before
+// the end of the file is reported as what it is.
+bool closesQuote(const std::string& text, std::size_t open) {
+  const char q = text[open];
+  for (std::size_t i = open + 1; i < text.size(); ++i) {
+    if (q == '"' && text[i] == '\\') ++i;  // an escape: the next character is not the end
+    else if (text[i] == q && q == '\'' && i + 1 < text.size() && text[i + 1] == '\'') ++i;  // '' inside '...'
+    else if (text[i] == q) return true;
+  }
+  return false;
+}
+
+MapYaml parseMapYaml(const std::string& file, const std::string& text) {
+  if (text.empty()) throw ParseError(file, 0, "empty file: not a map_server YAML");
+  // YAML allows no control character but tab and the line ends: an image or an executable given as the
+  // YAML is refused by name here, before the parser reports some token of it.
+  std::size_t line = 1;
+  for (const char c : text) {
+    if (c == '\n') ++line;
+    else if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r')
+      throw ParseError(file, line, "binary data: not a map_server YAML");
+  }
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    failSyntax(file, text, e);
+  }
+  MapYaml y;
+  y.file = file;
+  if (root.IsNull()) return y;  // comments only: every key is missing
+  if (!root.IsMap()) throw ParseError(file, lineOf(root.Mark()), "not a map_server YAML: expected 'key: value' lines");
+  for (const auto& kv : root) {
+    const std::size_t key_line = lineOf(kv.first.Mark());
+    if (!kv.first.IsScalar()) throw ParseError(file, key_line, "a key must be a name, not a sequence or a mapping");
+    const std::string key = kv.first.Scalar();
+    if (const MapYaml::Entry* first = y.find(key))
+      throw ParseError(file, key_line, "duplicate key '" + key + "' (first on line " + std::to_string(first->line) + ")");
+    const YAML::Mark at = kv.second.Mark();
+    if (kv.second.IsScalar() && !at.is_null() && at.pos >= 0 && static_cast<std::size_t>(at.pos) < text.size() &&
+        (text[static_cast<std::size_t>(at.pos)] == '"' || text[static_cast<std::size_t>(at.pos)] == '\'') &&
+        !closesQuote(text, static_cast<std::size_t>(at.pos)))
+      throw ParseError(file, key_line, key + ": unterminated quoted string");
+    y.values.emplace(key, MapYaml::Entry{kv.second, key_line});
   }
   return y;
 }
@@ -473,6 +359,10 @@ double yamlFraction(const MapYaml& y, const std::string& key) {
 // ---- PGM ------------------------------------------------------------------------------------------
 
 // Netpbm PGM, read from a stream without loading more than the header and the raster it announces.
+// Not cv::imread: OpenCV's PGM decoder rescales plain (P2) samples to 0..255 with integer division (a
+// shade at a threshold falls differently from map_server), clips samples above maxval without a word,
+// ends a truncated raster in an empty image with a note on stderr, and reports no reason for any of
+// its refusals; the checks and messages below are what a map file needs.
 class PgmReader {
  public:
   explicit PgmReader(const std::string& file) : file_(file), in_(file, std::ios::binary) {
@@ -633,12 +523,15 @@ OccupancyGrid readMapServer(const std::string& yaml_path) {
   if (!(grid.resolution >= kMinResolution_m && grid.resolution <= kMaxResolution_m))
     y.fail("resolution", number(grid.resolution) + " m is out of range [" + number(kMinResolution_m) + ", " +
                              number(kMaxResolution_m) + "] m");
-  const YamlValue& origin = y.require("origin");
-  if (!origin.is_sequence || origin.items.size() != 3) y.fail("origin", "expected [x, y, yaw]");
+  const YAML::Node& origin = y.require("origin").value;
+  if (!origin.IsSequence() || origin.size() != 3) y.fail("origin", "expected [x, y, yaw]");
   double o[3];
-  for (int i = 0; i < 3; ++i)
-    if (!parseNumber(origin.items[static_cast<std::size_t>(i)], o[i]))
-      y.fail("origin", "'" + origin.items[static_cast<std::size_t>(i)] + "' is not a number");
+  for (std::size_t i = 0; i < 3; ++i) {
+    const YAML::Node item = origin[i];
+    if (item.IsNull()) y.fail("origin", "empty item in the sequence");
+    if (!item.IsScalar()) y.fail("origin", "item " + std::to_string(i + 1) + " is not a number");
+    if (!parseNumber(item.Scalar(), o[i])) y.fail("origin", "'" + item.Scalar() + "' is not a number");
+  }
   // A yaw rotates the whole grid about its origin; OccupancyGrid cells are axis-aligned.
   if (std::abs(o[2]) > 1e-9)
     y.fail("origin", "yaw " + number(o[2]) + " is not supported: only maps aligned with the world axes (yaw 0) are read");

@@ -95,6 +95,15 @@ TEST_F(ReadMapServer, RoundTripsWriteMapServer) {
   writeMapServer(g, path("maps/abs.yaml"), path("abs.pgm"));
   expectSameGrid(readMapServer(path("maps/abs.yaml")), occupancyOf(g));
 
+  // Image names YAML must quote (blanks, ': ', '#', quotes, a leading '-', a name that reads as a
+  // number or a boolean): the emitter quotes them and the reader gets the name back.
+  for (const std::string name : {"my map.pgm", "a: b.pgm", "#x.pgm", "it's \"q\".pgm", "-dash.pgm", "1.5", "true"}) {
+    SCOPED_TRACE(name);
+    writeMapServer(g, path("q.yaml"), name);
+    EXPECT_TRUE(fs::exists(dir_ / name));
+    expectSameGrid(readMapServer(path("q.yaml")), occupancyOf(g));
+  }
+
   // An empty grid is written as one unknown cell at the origin.
   writeMapServer(VoteGrid{}, path("e.yaml"), "e.pgm");
   const OccupancyGrid e = readMapServer(path("e.yaml"));
@@ -224,7 +233,15 @@ TEST_F(ReadMapServer, YamlErrorsNameTheFileTheLineAndTheKey) {
       {"negate: 0", "negate: 0\nnegate: 1", 5, "duplicate key 'negate' (first on line 4)"},
       {"negate: 0", "negate 0", 4, "expected 'key: value'"},
       {"negate: 0", "negate:0", 4, "expected 'key: value'"},
-      {"negate: 0", "negate: 0\n   stray", 5, "unexpected indented line"},
+      // An indented line continues the value above it (YAML's multi-line plain scalar).
+      {"negate: 0", "negate: 0\n   stray", 4, "negate: '0 stray' is not 0, 1, true or false"},
+      {"negate: 0", "negate: [0", 4, "negate: unterminated '[' sequence"},
+      {"negate: 0", "negate: {a: 0", 4, "negate: unterminated '{' mapping"},
+      {"image: map.pgm", "image: 'map.pgm", 1, "unterminated quoted string"},
+      {"negate: 0", "negate: 0\n- item", 5, "expected 'key: value', got '- item'"},
+      {"negate: 0", "negate: 0\n  - item", 4, "negate: '0 - item' is not 0, 1, true or false"},
+      {"negate: 0", "negate: &a 0\nfree: *b", 5, "not valid YAML"},
+      {"image: map.pgm", "? [a]\n: 1\nimage: map.pgm", 1, "a key must be a name"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.to);

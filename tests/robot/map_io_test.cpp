@@ -2,13 +2,14 @@
 
 #include <gtest/gtest.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -179,60 +180,24 @@ TEST_F(MapIo, UnwritableDirectoryIsAnIoError) {
 
 // ---- PNG ------------------------------------------------------------------------------------------
 
-std::uint32_t be32(const std::string& s, std::size_t at) {
-  return (std::uint32_t(std::uint8_t(s[at])) << 24) | (std::uint32_t(std::uint8_t(s[at + 1])) << 16) |
-         (std::uint32_t(std::uint8_t(s[at + 2])) << 8) | std::uint32_t(std::uint8_t(s[at + 3]));
-}
-
 struct Png {
   std::uint32_t width = 0, height = 0;
-  int bit_depth = 0, colour_type = 0, interlace = -1;
-  std::vector<std::string> chunk_types;
-  std::vector<std::uint8_t> rgb;  // decoded, filter bytes removed
-  std::array<int, 3> at(std::uint32_t x, std::uint32_t y) const {
-    const std::size_t i = (static_cast<std::size_t>(y) * width + x) * 3;
-    return {rgb[i], rgb[i + 1], rgb[i + 2]};
+  cv::Mat bgr;  // as OpenCV decodes it: 8-bit, 3 channels
+  std::array<int, 3> at(std::uint32_t x, std::uint32_t y) const {  // red, green, blue
+    const cv::Vec3b c = bgr.at<cv::Vec3b>(static_cast<int>(y), static_cast<int>(x));
+    return {c[2], c[1], c[0]};
   }
 };
 
-// A strict little reader for what writeMapPng writes: checks the signature, every chunk's CRC (zlib's
-// crc32), the IHDR fields, and that every row uses filter 0; inflates the IDAT data with uncompress.
+// The PNG as libpng (through OpenCV) decodes it: the signature, then 8-bit RGB without alpha.
 Png readPng(const std::string& file) {
-  const std::string s = slurp(file);
+  EXPECT_EQ(slurp(file).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   Png p;
-  EXPECT_EQ(s.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-  std::string idat;
-  std::size_t at = 8;
-  while (at + 12 <= s.size()) {
-    const std::uint32_t len = be32(s, at);
-    const std::string type = s.substr(at + 4, 4);
-    EXPECT_LE(at + 12 + len, s.size());
-    const std::string data = s.substr(at + 8, len);
-    uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(s.data() + at + 4), 4 + len);
-    EXPECT_EQ(crc, be32(s, at + 8 + len)) << type;
-    p.chunk_types.push_back(type);
-    if (type == "IHDR") {
-      EXPECT_EQ(len, 13u);
-      p.width = be32(data, 0);
-      p.height = be32(data, 4);
-      p.bit_depth = std::uint8_t(data[8]);
-      p.colour_type = std::uint8_t(data[9]);
-      p.interlace = std::uint8_t(data[12]);
-    } else if (type == "IDAT") {
-      idat += data;
-    }
-    at += 12 + len;
-  }
-  EXPECT_EQ(at, s.size());
-  const std::size_t row = p.width * 3 + 1;
-  std::vector<std::uint8_t> raw(row * p.height);
-  uLongf raw_len = raw.size();
-  EXPECT_EQ(uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()), idat.size()), Z_OK);
-  EXPECT_EQ(raw_len, raw.size());
-  for (std::uint32_t y = 0; y < p.height; ++y) {
-    EXPECT_EQ(raw[y * row], 0) << "filter byte of row " << y;
-    p.rgb.insert(p.rgb.end(), raw.begin() + y * row + 1, raw.begin() + (y + 1) * row);
-  }
+  p.bgr = cv::imread(file, cv::IMREAD_UNCHANGED);
+  EXPECT_FALSE(p.bgr.empty()) << file;
+  EXPECT_EQ(p.bgr.type(), CV_8UC3) << file;
+  p.width = static_cast<std::uint32_t>(p.bgr.cols);
+  p.height = static_cast<std::uint32_t>(p.bgr.rows);
   return p;
 }
 
@@ -244,12 +209,8 @@ TEST_F(MapIo, PngSignatureHeaderAndPixels) {
   const VoteGrid g = sampleGrid();
   writeMapPng(g, {}, path("m.png"), 3);
   const Png p = readPng(path("m.png"));
-  EXPECT_EQ(p.chunk_types, (std::vector<std::string>{"IHDR", "IDAT", "IEND"}));
   EXPECT_EQ(p.width, 15u);  // 5 cells x 3
   EXPECT_EQ(p.height, 12u);
-  EXPECT_EQ(p.bit_depth, 8);
-  EXPECT_EQ(p.colour_type, 2);
-  EXPECT_EQ(p.interlace, 0);
   // Same layout as the PGM, each cell a 3 x 3 block.
   for (std::uint32_t dy = 0; dy < 3; ++dy)
     for (std::uint32_t dx = 0; dx < 3; ++dx) {
