@@ -25,7 +25,7 @@ add_library(selfloc_robot
   exploration/generated_map.cpp
   io/atomic_file.cpp
   io/format.cpp
-  io/json_writer.cpp
+  io/report_json.cpp
   io/line_reader.cpp
   io/machine_info.cpp
   io/map_io.cpp

@@ -21,7 +21,7 @@
 #include "robot/cli/command_group.h"
 #include "robot/config/configuration.h"
 #include "robot/protocols/integration_outputs.h"
-#include "robot/io/json_writer.h"
+#include "robot/io/report_json.h"
 #include "robot/io/map_io.h"
 #include "robot/protocols/pairs_protocol.h"
 #include "robot/cli/progress.h"
@@ -343,24 +343,22 @@ int runLocalize(const Args& a) {
     std::printf("wrote %s (grey: map, red: scan %zu at the pose found)\n", path->c_str(), i);
   }
   if (const auto path = a.maybe("json")) {
-    JsonWriter w;
-    w.beginObject()
-        .field("found", r.found)
-        .field("x", r.pose.x)
-        .field("y", r.pose.y)
-        .field("theta", r.pose.theta)
-        .field("score", r.score)
-        .field("runner_up_x", r.runner_up.x)
-        .field("runner_up_y", r.runner_up.y)
-        .field("runner_up_theta", r.runner_up.theta)
-        .field("runner_up_score", r.runner_up_score)
-        .field("confidence", r.confidence)
-        .field("decide", decisionName(lo.decide))
-        .field("hypotheses", r.hypotheses)
-        .field("ms", ms)
-        .field("threads", localizer.threads())
-        .endObject();
-    writeFileAtomically(*path, w.str());
+    Json j;
+    j["found"] = r.found;
+    j["x"] = reportNumber(r.pose.x);
+    j["y"] = reportNumber(r.pose.y);
+    j["theta"] = reportNumber(r.pose.theta);
+    j["score"] = reportNumber(r.score);
+    j["runner_up_x"] = reportNumber(r.runner_up.x);
+    j["runner_up_y"] = reportNumber(r.runner_up.y);
+    j["runner_up_theta"] = reportNumber(r.runner_up.theta);
+    j["runner_up_score"] = reportNumber(r.runner_up_score);
+    j["confidence"] = reportNumber(r.confidence);
+    j["decide"] = decisionName(lo.decide);
+    j["hypotheses"] = r.hypotheses;
+    j["ms"] = reportNumber(ms);
+    j["threads"] = localizer.threads();
+    writeFileAtomically(*path, reportText(j));
     writeConfigBeside(*path, cfg);
     std::printf("wrote %s\n", path->c_str());
   }
@@ -516,14 +514,16 @@ int runEvaluate(const Args& a, bool with_log) {
   if (const auto path = a.maybe("json")) {
     if (!rel) {
       // The P3 JSON as it always was.
-      JsonWriter w;
-      w.beginObject().field("protocol", "P3 evaluate").field("trajectory", a.positional(0)).field("log", log->path);
-      w.field("spacing_m", spacing).field("estimate_poses", estimate.size());
-      writeErrorFields(w, *e);
-      w.endObject();
-      writeFileAtomically(*path, w.str());
+      Json j;
+      j["protocol"] = "P3 evaluate";
+      j["trajectory"] = a.positional(0);
+      j["log"] = log->path;
+      j["spacing_m"] = reportNumber(spacing);
+      j["estimate_poses"] = estimate.size();
+      writeErrorFields(j, *e);
+      writeFileAtomically(*path, reportText(j));
     } else {
-      nlohmann::ordered_json j;
+      Json j;
       j["protocol"] = with_log ? "P3 evaluate + P3b relations" : "P3b relations";
       j["trajectory"] = a.positional(0);
       j["estimate_poses"] = estimate.size();
@@ -558,7 +558,7 @@ int runEvaluate(const Args& a, bool with_log) {
       moments("rot_sq", rel->rot_sq_deg2, "deg2");
       j["trans_max_m"] = numberOrNull(rel->trans_max_m);
       j["rot_max_deg"] = numberOrNull(rel->rot_max_deg);
-      writeFileAtomically(*path, j.dump(2) + "\n");
+      writeFileAtomically(*path, reportText(j));
     }
     std::printf("wrote %s\n", path->c_str());
   }

@@ -15,7 +15,7 @@
 #include "engine/error.h"
 #include "robot/io/atomic_file.h"
 #include "robot/io/line_reader.h"
-#include "robot/io/json_writer.h"
+#include "robot/io/report_json.h"
 
 namespace selfloc {
 namespace {
@@ -258,12 +258,12 @@ AlignedErrors evaluateTrajectory(const Trajectory& estimate, const Trajectory& r
   return r;
 }
 
-void writeErrorFields(JsonWriter& w, const AlignedErrors& e) {
-  w.field("poses", e.poses)
-      .field("ate_rmse_m", e.ate_rmse_m)
-      .field("rpe_trans_m", e.rpe_trans_m)
-      .field("rpe_rot_deg", e.rpe_rot_deg)
-      .field("rpe_pairs", e.rpe_pairs);
+void writeErrorFields(Json& j, const AlignedErrors& e) {
+  j["poses"] = e.poses;
+  j["ate_rmse_m"] = reportNumber(e.ate_rmse_m);
+  j["rpe_trans_m"] = reportNumber(e.rpe_trans_m);
+  j["rpe_rot_deg"] = reportNumber(e.rpe_rot_deg);
+  j["rpe_pairs"] = e.rpe_pairs;
 }
 
 // ---- Reference trajectories ----

@@ -5,12 +5,12 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "engine/geometry/pose2.h"
 #include "sensors/laser/carmen_log.h"
 
 namespace selfloc {
-
-class JsonWriter;
 
 struct StampedPose {
   double stamp = 0.0;  // seconds (or the scan index, see scanStamp)
@@ -81,9 +81,9 @@ inline constexpr double kStampTolerance = 1e-3;
 // stamps are not strictly increasing, or for a bad rpe_spacing.
 AlignedErrors evaluateTrajectory(const Trajectory& estimate, const Trajectory& reference, double rpe_spacing = 1.0);
 
-// Writes the P3 error keys into an open JSON object: poses, ate_rmse_m, rpe_trans_m, rpe_rot_deg,
+// Adds the P3 error keys to a report's JSON object: poses, ate_rmse_m, rpe_trans_m, rpe_rot_deg,
 // rpe_pairs (NaN errors become null).
-void writeErrorFields(JsonWriter& w, const AlignedErrors& e);
+void writeErrorFields(nlohmann::ordered_json& j, const AlignedErrors& e);
 
 // ---- Reference trajectories of logs ----------------------------------------------------------------
 

@@ -7,7 +7,7 @@
 
 #include "engine/error.h"
 #include "robot/io/atomic_file.h"
-#include "robot/io/json_writer.h"
+#include "robot/io/report_json.h"
 #include "robot/io/map_io.h"
 #include "robot/io/segment_map_io.h"
 #include "robot/io/svg.h"
@@ -68,32 +68,30 @@ IntegrationReport reportOf(const laser::CarmenLog& log, const IntegrationResult&
 }
 
 std::string reportJson(const IntegrationReport& r) {
-  JsonWriter w;
-  w.beginObject()
-      .field("protocol", "P3 integrate")
-      .field("dataset", r.dataset)
-      .field("scans", r.scans)
-      .field("seconds", r.seconds)
-      .field("scans_per_s", r.seconds > 0 ? static_cast<double>(r.scans) / r.seconds : 0.0)
-      .field("fallbacks", r.fallbacks)
-      .field("odometry", r.odometry)
-      .field("odometry_intervals", r.odometry_intervals)
-      .field("intervals", r.scans > 0 ? r.scans - 1 : 0)
-      .field("searched_steps", r.searched_steps)
-      .field("alternatives_taken", r.alternatives_taken)
-      .field("anchored_steps", r.anchored_steps)
-      .field("loop_closure", r.loop_closure)
-      .field("loop_edges", r.loops)
-      .field("scan_ms_first_1000", r.scan_ms_first)
-      .field("scan_ms_last_1000", r.scan_ms_last)
-      .field("graph_seconds", r.graph_seconds);
-  if (r.errors) writeErrorFields(w, *r.errors);
-  if (r.map_free_iou) w.field("map_free_iou", *r.map_free_iou);
-  if (r.map_raw_segments) w.field("map_raw_segments", *r.map_raw_segments);
-  if (r.map_segments) w.field("map_segments", *r.map_segments);
-  if (r.map_merge_seconds) w.field("map_merge_seconds", *r.map_merge_seconds);
-  w.endObject();
-  return w.str();
+  Json j;
+  j["protocol"] = "P3 integrate";
+  j["dataset"] = r.dataset;
+  j["scans"] = r.scans;
+  j["seconds"] = reportNumber(r.seconds);
+  j["scans_per_s"] = reportNumber(r.seconds > 0 ? static_cast<double>(r.scans) / r.seconds : 0.0);
+  j["fallbacks"] = r.fallbacks;
+  j["odometry"] = r.odometry;
+  j["odometry_intervals"] = r.odometry_intervals;
+  j["intervals"] = r.scans > 0 ? r.scans - 1 : 0;
+  j["searched_steps"] = r.searched_steps;
+  j["alternatives_taken"] = r.alternatives_taken;
+  j["anchored_steps"] = r.anchored_steps;
+  j["loop_closure"] = r.loop_closure;
+  j["loop_edges"] = r.loops;
+  j["scan_ms_first_1000"] = reportNumber(r.scan_ms_first);
+  j["scan_ms_last_1000"] = reportNumber(r.scan_ms_last);
+  j["graph_seconds"] = reportNumber(r.graph_seconds);
+  if (r.errors) writeErrorFields(j, *r.errors);
+  if (r.map_free_iou) j["map_free_iou"] = reportNumber(*r.map_free_iou);
+  if (r.map_raw_segments) j["map_raw_segments"] = *r.map_raw_segments;
+  if (r.map_segments) j["map_segments"] = *r.map_segments;
+  if (r.map_merge_seconds) j["map_merge_seconds"] = reportNumber(*r.map_merge_seconds);
+  return reportText(j);
 }
 
 std::string writeIntegrationOutputs(const laser::CarmenLog& log, const IntegrationResult& result,

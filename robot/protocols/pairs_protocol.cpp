@@ -11,7 +11,7 @@
 
 #include "engine/error.h"
 #include "robot/io/format.h"
-#include "robot/io/json_writer.h"
+#include "robot/io/report_json.h"
 #ifdef SELFLOC_HAVE_PCL_ICP
 #include "sensors/laser/pcl_icp.h"
 #endif
@@ -154,38 +154,36 @@ PairsSummary summarize(const std::vector<PairOutcome>& outcomes) {
 }
 
 std::string pairsJson(const PairsReport& r) {
-  JsonWriter w;
   const auto& s = r.summary;
-  w.beginObject()
-      .field("protocol", "P1 pairs-1m")
-      .field("dataset", r.dataset)
-      .field("prior", r.prior)
-      .field("method", r.method)
-      .field("threads", r.threads)
-      .field("pairs", s.pairs)
-      .field("correct_rate", s.correct_rate)
-      .field("median_trans_err_m", s.median_trans_err_m)
-      .field("median_rot_err_deg", s.median_rot_err_deg)
-      .field("median_trans_err_correct_m", s.median_trans_err_correct_m)
-      .field("median_rot_err_correct_deg", s.median_rot_err_correct_deg)
-      .field("mean_ms", s.mean_ms)
-      .field("median_ms", s.median_ms)
-      .field("mean_candidates", s.mean_candidates);
-  w.key("per_pair").beginArray();
+  Json j;
+  j["protocol"] = "P1 pairs-1m";
+  j["dataset"] = r.dataset;
+  j["prior"] = r.prior;
+  j["method"] = r.method;
+  j["threads"] = r.threads;
+  j["pairs"] = s.pairs;
+  j["correct_rate"] = reportNumber(s.correct_rate);
+  j["median_trans_err_m"] = reportNumber(s.median_trans_err_m);
+  j["median_rot_err_deg"] = reportNumber(s.median_rot_err_deg);
+  j["median_trans_err_correct_m"] = reportNumber(s.median_trans_err_correct_m);
+  j["median_rot_err_correct_deg"] = reportNumber(s.median_rot_err_correct_deg);
+  j["mean_ms"] = reportNumber(s.mean_ms);
+  j["median_ms"] = reportNumber(s.median_ms);
+  j["mean_candidates"] = reportNumber(s.mean_candidates);
+  Json& pairs = j["per_pair"] = Json::array();
   for (const auto& o : r.outcomes) {
-    w.beginObject()
-        .field("i", o.i)
-        .field("j", o.j)
-        .field("trans_err_m", o.error.trans)
-        .field("rot_err_deg", radToDeg(o.error.rot))
-        .field("correct", o.correct)
-        .field("ms", o.ms)
-        .field("measure", o.measure)
-        .field("candidates", o.candidates)
-        .endObject();
+    Json p;
+    p["i"] = o.i;
+    p["j"] = o.j;
+    p["trans_err_m"] = reportNumber(o.error.trans);
+    p["rot_err_deg"] = reportNumber(radToDeg(o.error.rot));
+    p["correct"] = o.correct;
+    p["ms"] = reportNumber(o.ms);
+    p["measure"] = reportNumber(o.measure);
+    p["candidates"] = o.candidates;
+    pairs.push_back(std::move(p));
   }
-  w.endArray().endObject();
-  return w.str();
+  return reportText(j);
 }
 
 std::string pairsTable(const PairsReport& r) {

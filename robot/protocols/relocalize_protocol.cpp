@@ -8,7 +8,7 @@
 #include "engine/mapping/segment_map.h"
 #include "engine/grid/vectorize.h"
 #include "robot/io/format.h"
-#include "robot/io/json_writer.h"
+#include "robot/io/report_json.h"
 #include "robot/protocols/pairs_protocol.h"
 
 namespace selfloc {
@@ -139,44 +139,42 @@ RelocalizeSummary summarize(const std::vector<QueryOutcome>& outcomes) {
 }
 
 std::string relocalizeJson(const RelocalizeReport& r) {
-  JsonWriter w;
   const auto& s = r.summary;
-  w.beginObject()
-      .field("protocol", "P2 relocalize")
-      .field("dataset", r.dataset)
-      .field("map", r.map)
-      .field("decide", r.decide)
-      .field("queries", s.queries)
-      .field("scans_per_query", r.scans_per_query)
-      .field("threads", r.threads)
-      .field("correct_rate", s.correct_rate)
-      .field("median_trans_err_m", s.median_trans_err_m)
-      .field("median_rot_err_deg", s.median_rot_err_deg)
-      .field("mean_ms", s.mean_ms)
-      .field("median_ms", s.median_ms)
-      .field("mean_hypotheses", s.mean_hypotheses)
-      .field("map_cells", r.map_cells)
-      .field("map_raw_segments", r.map_raw_segments)
-      .field("map_segments", r.map_segments)
-      .field("map_corners", r.map_corners)
-      .field("map_seconds", r.map_seconds);
-  w.key("per_query").beginArray();
+  Json j;
+  j["protocol"] = "P2 relocalize";
+  j["dataset"] = r.dataset;
+  j["map"] = r.map;
+  j["decide"] = r.decide;
+  j["queries"] = s.queries;
+  j["scans_per_query"] = r.scans_per_query;
+  j["threads"] = r.threads;
+  j["correct_rate"] = reportNumber(s.correct_rate);
+  j["median_trans_err_m"] = reportNumber(s.median_trans_err_m);
+  j["median_rot_err_deg"] = reportNumber(s.median_rot_err_deg);
+  j["mean_ms"] = reportNumber(s.mean_ms);
+  j["median_ms"] = reportNumber(s.median_ms);
+  j["mean_hypotheses"] = reportNumber(s.mean_hypotheses);
+  j["map_cells"] = r.map_cells;
+  j["map_raw_segments"] = r.map_raw_segments;
+  j["map_segments"] = r.map_segments;
+  j["map_corners"] = r.map_corners;
+  j["map_seconds"] = reportNumber(r.map_seconds);
+  Json& queries = j["per_query"] = Json::array();
   for (const auto& o : r.outcomes) {
-    w.beginObject()
-        .field("scan", o.scan)
-        .field("found", o.found)
-        .field("correct", o.correct)
-        .field("trans_err_m", o.error.trans)
-        .field("rot_err_deg", radToDeg(o.error.rot))
-        .field("ms", o.ms)
-        .field("score", o.score)
-        .field("runner_up_score", o.runner_up_score)
-        .field("confidence", o.confidence)
-        .field("hypotheses", o.hypotheses)
-        .endObject();
+    Json q;
+    q["scan"] = o.scan;
+    q["found"] = o.found;
+    q["correct"] = o.correct;
+    q["trans_err_m"] = reportNumber(o.error.trans);
+    q["rot_err_deg"] = reportNumber(radToDeg(o.error.rot));
+    q["ms"] = reportNumber(o.ms);
+    q["score"] = reportNumber(o.score);
+    q["runner_up_score"] = reportNumber(o.runner_up_score);
+    q["confidence"] = reportNumber(o.confidence);
+    q["hypotheses"] = o.hypotheses;
+    queries.push_back(std::move(q));
   }
-  w.endArray().endObject();
-  return w.str();
+  return reportText(j);
 }
 
 std::string relocalizeTable(const RelocalizeReport& r) {

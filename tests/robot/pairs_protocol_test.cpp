@@ -18,7 +18,7 @@
 
 namespace selfloc::test {
 
-// Defined in json_writer_test.cpp (same executable).
+// Defined in report_json_test.cpp (same executable).
 std::string jsonError(const std::string& text, std::vector<std::string>* top_keys = nullptr,
                       std::vector<std::string>* strings = nullptr);
 int pythonJsonCheck(const std::string& text);

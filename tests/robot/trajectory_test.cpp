@@ -25,9 +25,11 @@
 
 namespace selfloc::test {
 
-// Defined in json_writer_test.cpp (same executable).
+// Defined in report_json_test.cpp (same executable).
 std::string jsonError(const std::string& text, std::vector<std::string>* top_keys = nullptr,
                       std::vector<std::string>* strings = nullptr);
+// The number under `key` of the top-level object (nlohmann's parser); NaN when absent.
+double jsonNumber(const std::string& text, const std::string& key);
 
 namespace {
 
@@ -631,12 +633,6 @@ class TrajectoryCli : public TempDir {
 };
 
 // The number after "KEY": in a flat JSON object (NaN when absent or null).
-double jsonNumber(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
-}
-
 TEST_F(TrajectoryCli, EvaluateReferenceOfOfficeGivesZeroAte) {
   const std::string tum = referenceTum(), json = path("e.json");
   const CliRun r = run("evaluate " + quote(tum) + " " + quote(kOfficeLog) + " --json " + quote(json));
