@@ -162,7 +162,9 @@ void writeMapPng(const VoteGrid& grid, const std::vector<Pose2>& trajectory, con
   }
   std::vector<std::uint8_t> png;
   try {
-    if (!cv::imencode(".png", img, png)) throw IoError(path + ": cannot encode the map picture as PNG");
+    // zlib's default level, as the picture always had (OpenCV's own default, 1, makes it twice as large).
+    if (!cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, 6}))
+      throw IoError(path + ": cannot encode the map picture as PNG");
   } catch (const cv::Exception& e) {
     throw IoError(path + ": cannot encode the map picture as PNG: " + e.what());
   }
