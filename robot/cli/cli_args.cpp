@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <charconv>
+#include <CLI/CLI.hpp>
 #include <cmath>
+#include <cstring>
+#include <map>
+#include <utility>
 
 #include "engine/error.h"
 
@@ -36,35 +40,49 @@ double parseDouble(const std::string& text, const std::string& what) {
 }
 
 Args::Args(const CommandSpec& spec, int argc, char** argv, int first) : spec_(spec) {
-  for (int k = first; k < argc; ++k) {
-    const std::string a = argv[k];
-    if (a == "--help" || a == "-h") {
+  // --help anywhere shows the command's help (helpText, from the spec); nothing else is checked then.
+  for (int k = first; k < argc; ++k)
+    if (std::strcmp(argv[k], "--help") == 0 || std::strcmp(argv[k], "-h") == 0) {
       help_ = true;
       return;
     }
-    if (a.size() > 2 && a.rfind("--", 0) == 0) {
-      std::string name = a.substr(2), value;
-      const auto eq = name.find('=');
-      bool has_value = false;
-      if (eq != std::string::npos) value = name.substr(eq + 1), name = name.substr(0, eq), has_value = true;
-      const OptionSpec* o = nullptr;
-      for (const auto& s : spec.options)
-        if (s.name == name) o = &s;
-      if (!o) throw InvalidArgument("unknown option --" + name + " for '" + spec.name + "' (see --help)");
-      if (o->value_name.empty()) {
-        if (has_value) throw InvalidArgument("--" + name + " takes no value");
-        values_[name] = "1";
-      } else {
-        if (!has_value) {
-          if (k + 1 >= argc) throw InvalidArgument("--" + name + " needs a value " + o->value_name);
-          value = argv[++k];
-        }
-        values_[name] = value;
-      }
-    } else {
-      positionals_.push_back(a);
-    }
+  CLI::App app{spec.summary, "selfloc " + spec.name};
+  app.set_help_flag();     // handled above
+  app.allow_extras(true);  // unknown options are collected and refused below, by name
+  std::vector<std::string> positionals;
+  app.add_option("ARGUMENTS", positionals);  // counted below, against spec.positionals
+  std::map<std::string, std::string> text;
+  std::vector<std::pair<const OptionSpec*, CLI::Option*>> declared;
+  for (const OptionSpec& o : spec.options) {
+    CLI::Option* opt = o.value_name.empty()
+                           ? app.add_flag("--" + o.name)->disable_flag_override()
+                           : app.add_option("--" + o.name, text[o.name])->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+    declared.emplace_back(&o, opt);
   }
+  try {
+    app.parse(argc - first + 1, argv + first - 1);  // CLI11 skips the first word, as it does a program name
+  } catch (const CLI::ArgumentMismatch& e) {
+    // CLI11 names the option first ("--json: 1 required TEXT missing", "skip-bad-lines was given a
+    // disallowed flag override"); say it as the other errors do.
+    const std::string what = e.what();
+    const std::string name = what.substr(0, what.find_first_of(": "));
+    for (const auto& [o, opt] : declared)
+      if (name == o->name || name == "--" + o->name)
+        throw InvalidArgument(o->value_name.empty() ? "--" + o->name + " takes no value"
+                                                    : "--" + o->name + " needs a value " + o->value_name);
+    throw InvalidArgument(what + " (see --help)");
+  } catch (const CLI::ParseError& e) {
+    throw InvalidArgument(std::string(e.what()) + " (see --help)");
+  }
+  std::vector<std::string> rest = app.remaining();
+  rest.erase(std::remove(rest.begin(), rest.end(), "--"), rest.end());  // "--" ends the options, as usual
+  for (const std::string& extra : rest)
+    if (extra.size() > 1 && extra[0] == '-')
+      throw InvalidArgument("unknown option " + extra.substr(0, extra.find('=')) + " for '" + spec.name + "' (see --help)");
+  positionals_ = positionals;
+  for (const std::string& extra : rest) positionals_.push_back(extra);  // counted with the others
+  for (const auto& [o, opt] : declared)
+    if (opt->count() > 0) values_[o->name] = o->value_name.empty() ? "1" : text[o->name];
   if (positionals_.size() != spec.positionals.size())
     throw InvalidArgument("'" + spec.name + "' takes " + std::to_string(spec.positionals.size()) +
                           " argument(s) (" + spec.usage + "), got " +

@@ -1,6 +1,6 @@
 #pragma once
-// Command-line arguments of the `selfloc` subcommands: positionals and --name value / --flag options,
-// each declared with its help text so that --help and error messages come from one place.
+// Command-line arguments of the `selfloc` subcommands, parsed with CLI11: positionals and --name value /
+// --flag options, each declared with its help text so that --help and error messages come from one place.
 #include <map>
 #include <optional>
 #include <string>
