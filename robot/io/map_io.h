@@ -35,7 +35,9 @@ void writeMapServer(const VoteGrid& grid, const std::string& yaml_path, const st
 //   image, resolution (> 0), origin [x, y, yaw] (yaw must be 0: a rotated map is refused),
 //   negate (0 / 1 / true / false), occupied_thresh and free_thresh (in [0, 1]);
 // and may hold mode (trinary, the default, or scale; raw is refused). Other keys are ignored, as
-// map_server ignores them. The image must be a PGM: P5 (binary, 8- or 16-bit samples) or P2 (ASCII),
+// map_server ignores them; a key given twice is refused. The YAML is parsed by yaml-cpp (flow or block
+// sequences, quotes, comments, document markers), the PGM by the reader here (see map_io.cpp for why
+// not OpenCV's). The image must be a PGM: P5 (binary, 8- or 16-bit samples) or P2 (ASCII),
 // with '#' comments in the header and maxval 1 .. 65535. Each pixel is classified as map_server
 // does: p = (maxval - value) / maxval (value / maxval when negate), Obstacle when p > occupied_thresh,
 // Free when p < free_thresh, Unknown otherwise. In scale mode map_server gives the pixels in between
