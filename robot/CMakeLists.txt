@@ -24,7 +24,6 @@ add_library(selfloc_robot
   exploration/plan_picture.cpp
   exploration/generated_map.cpp
   io/atomic_file.cpp
-  io/format.cpp
   io/report_json.cpp
   io/line_reader.cpp
   io/machine_info.cpp

@@ -6,11 +6,11 @@
 #include <cstring>
 #include <cstdio>
 #include <filesystem>
+#include <fmt/format.h>
 #include <numeric>
 #include <random>
 
 #include "engine/error.h"
-#include "robot/io/format.h"
 #include "robot/io/report_json.h"
 #ifdef SELFLOC_HAVE_PCL_ICP
 #include "sensors/laser/pcl_icp.h"
@@ -188,12 +188,12 @@ std::string pairsJson(const PairsReport& r) {
 
 std::string pairsTable(const PairsReport& r) {
   const auto& s = r.summary;
-  return formatString(
-      "| dataset | prior | method | threads | pairs | correct %% | median err (cm / deg) | "
+  return fmt::format(
+      "| dataset | prior | method | threads | pairs | correct % | median err (cm / deg) | "
       "median err correct (cm / deg) | mean ms | median ms |\n"
       "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
-      "| %s | %s | %s | %d | %zu | %.1f | %.1f / %.2f | %.1f / %.2f | %.2f | %.2f |\n",
-      r.dataset.c_str(), r.prior.c_str(), r.method.c_str(), r.threads, s.pairs,
+      "| {} | {} | {} | {} | {} | {:.1f} | {:.1f} / {:.2f} | {:.1f} / {:.2f} | {:.2f} | {:.2f} |\n",
+      r.dataset, r.prior, r.method, r.threads, s.pairs,
       100.0 * s.correct_rate, 100.0 * s.median_trans_err_m, s.median_rot_err_deg,
       100.0 * s.median_trans_err_correct_m, s.median_rot_err_correct_deg, s.mean_ms,
       s.median_ms);

@@ -2,12 +2,12 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fmt/format.h>
 #include <numeric>
 
 #include "engine/error.h"
 #include "engine/mapping/segment_map.h"
 #include "engine/grid/vectorize.h"
-#include "robot/io/format.h"
 #include "robot/io/report_json.h"
 #include "robot/protocols/pairs_protocol.h"
 
@@ -179,12 +179,12 @@ std::string relocalizeJson(const RelocalizeReport& r) {
 
 std::string relocalizeTable(const RelocalizeReport& r) {
   const auto& s = r.summary;
-  return formatString(
-      "| dataset | map | scans/query | threads | queries | correct %% | median err (cm / deg) | mean ms | "
+  return fmt::format(
+      "| dataset | map | scans/query | threads | queries | correct % | median err (cm / deg) | mean ms | "
       "median ms | map segments (raw) | map corners | map cells |\n"
       "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
-      "| %s | %s | %zu | %d | %zu | %.1f | %.1f / %.2f | %.2f | %.2f | %zu (%zu) | %zu | %zu |\n",
-      r.dataset.c_str(), r.map.c_str(), r.scans_per_query, r.threads, s.queries, 100.0 * s.correct_rate,
+      "| {} | {} | {} | {} | {} | {:.1f} | {:.1f} / {:.2f} | {:.2f} | {:.2f} | {} ({}) | {} | {} |\n",
+      r.dataset, r.map, r.scans_per_query, r.threads, s.queries, 100.0 * s.correct_rate,
       100.0 * s.median_trans_err_m, s.median_rot_err_deg, s.mean_ms, s.median_ms, r.map_segments,
       r.map_raw_segments, r.map_corners, r.map_cells);
 }
