@@ -24,8 +24,7 @@ add_library(selfloc_robot
   exploration/plan_picture.cpp
   exploration/generated_map.cpp
   io/atomic_file.cpp
-  io/format.cpp
-  io/json_writer.cpp
+  io/report_json.cpp
   io/line_reader.cpp
   io/machine_info.cpp
   io/map_io.cpp
@@ -40,7 +39,7 @@ add_library(selfloc_robot
 )
 add_library(selfloc::robot ALIAS selfloc_robot)
 target_link_libraries(selfloc_robot PUBLIC selfloc::sensors CLI11::CLI11 nlohmann_json::nlohmann_json
-                      PRIVATE ZLIB::ZLIB yaml-cpp fmt::fmt)
+                      PRIVATE yaml-cpp fmt::fmt)
 
 # Cooperative localization over DDS (robot/coop/): the message type from IDL (idlc), the shipped Cyclone
 # configuration compiled in as a string.

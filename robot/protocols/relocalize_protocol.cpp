@@ -2,13 +2,13 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fmt/format.h>
 #include <numeric>
 
 #include "engine/error.h"
 #include "engine/mapping/segment_map.h"
 #include "engine/grid/vectorize.h"
-#include "robot/io/format.h"
-#include "robot/io/json_writer.h"
+#include "robot/io/report_json.h"
 #include "robot/protocols/pairs_protocol.h"
 
 namespace selfloc {
@@ -139,54 +139,52 @@ RelocalizeSummary summarize(const std::vector<QueryOutcome>& outcomes) {
 }
 
 std::string relocalizeJson(const RelocalizeReport& r) {
-  JsonWriter w;
   const auto& s = r.summary;
-  w.beginObject()
-      .field("protocol", "P2 relocalize")
-      .field("dataset", r.dataset)
-      .field("map", r.map)
-      .field("decide", r.decide)
-      .field("queries", s.queries)
-      .field("scans_per_query", r.scans_per_query)
-      .field("threads", r.threads)
-      .field("correct_rate", s.correct_rate)
-      .field("median_trans_err_m", s.median_trans_err_m)
-      .field("median_rot_err_deg", s.median_rot_err_deg)
-      .field("mean_ms", s.mean_ms)
-      .field("median_ms", s.median_ms)
-      .field("mean_hypotheses", s.mean_hypotheses)
-      .field("map_cells", r.map_cells)
-      .field("map_raw_segments", r.map_raw_segments)
-      .field("map_segments", r.map_segments)
-      .field("map_corners", r.map_corners)
-      .field("map_seconds", r.map_seconds);
-  w.key("per_query").beginArray();
+  Json j;
+  j["protocol"] = "P2 relocalize";
+  j["dataset"] = r.dataset;
+  j["map"] = r.map;
+  j["decide"] = r.decide;
+  j["queries"] = s.queries;
+  j["scans_per_query"] = r.scans_per_query;
+  j["threads"] = r.threads;
+  j["correct_rate"] = reportNumber(s.correct_rate);
+  j["median_trans_err_m"] = reportNumber(s.median_trans_err_m);
+  j["median_rot_err_deg"] = reportNumber(s.median_rot_err_deg);
+  j["mean_ms"] = reportNumber(s.mean_ms);
+  j["median_ms"] = reportNumber(s.median_ms);
+  j["mean_hypotheses"] = reportNumber(s.mean_hypotheses);
+  j["map_cells"] = r.map_cells;
+  j["map_raw_segments"] = r.map_raw_segments;
+  j["map_segments"] = r.map_segments;
+  j["map_corners"] = r.map_corners;
+  j["map_seconds"] = reportNumber(r.map_seconds);
+  Json& queries = j["per_query"] = Json::array();
   for (const auto& o : r.outcomes) {
-    w.beginObject()
-        .field("scan", o.scan)
-        .field("found", o.found)
-        .field("correct", o.correct)
-        .field("trans_err_m", o.error.trans)
-        .field("rot_err_deg", radToDeg(o.error.rot))
-        .field("ms", o.ms)
-        .field("score", o.score)
-        .field("runner_up_score", o.runner_up_score)
-        .field("confidence", o.confidence)
-        .field("hypotheses", o.hypotheses)
-        .endObject();
+    Json q;
+    q["scan"] = o.scan;
+    q["found"] = o.found;
+    q["correct"] = o.correct;
+    q["trans_err_m"] = reportNumber(o.error.trans);
+    q["rot_err_deg"] = reportNumber(radToDeg(o.error.rot));
+    q["ms"] = reportNumber(o.ms);
+    q["score"] = reportNumber(o.score);
+    q["runner_up_score"] = reportNumber(o.runner_up_score);
+    q["confidence"] = reportNumber(o.confidence);
+    q["hypotheses"] = o.hypotheses;
+    queries.push_back(std::move(q));
   }
-  w.endArray().endObject();
-  return w.str();
+  return reportText(j);
 }
 
 std::string relocalizeTable(const RelocalizeReport& r) {
   const auto& s = r.summary;
-  return formatString(
-      "| dataset | map | scans/query | threads | queries | correct %% | median err (cm / deg) | mean ms | "
+  return fmt::format(
+      "| dataset | map | scans/query | threads | queries | correct % | median err (cm / deg) | mean ms | "
       "median ms | map segments (raw) | map corners | map cells |\n"
       "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
-      "| %s | %s | %zu | %d | %zu | %.1f | %.1f / %.2f | %.2f | %.2f | %zu (%zu) | %zu | %zu |\n",
-      r.dataset.c_str(), r.map.c_str(), r.scans_per_query, r.threads, s.queries, 100.0 * s.correct_rate,
+      "| {} | {} | {} | {} | {} | {:.1f} | {:.1f} / {:.2f} | {:.2f} | {:.2f} | {} ({}) | {} | {} |\n",
+      r.dataset, r.map, r.scans_per_query, r.threads, s.queries, 100.0 * s.correct_rate,
       100.0 * s.median_trans_err_m, s.median_rot_err_deg, s.mean_ms, s.median_ms, r.map_segments,
       r.map_raw_segments, r.map_corners, r.map_cells);
 }
