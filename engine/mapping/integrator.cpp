@@ -44,6 +44,9 @@ void IntegrateOptions::validate() const {
   if (!(alternative_margin >= 0 && alternative_min_distance > 0))
     throw InvalidArgument("alternative_margin must be >= 0 and alternative_min_distance > 0");
   if (search_conflict_scans < 1) throw InvalidArgument("search_conflict_scans must be >= 1");
+  if (!(check_min_inliers >= 0 && check_min_inliers <= 1 && check_max_conflict >= 0 && check_max_conflict <= 1))
+    throw InvalidArgument("check_min_inliers and check_max_conflict must be in [0, 1]");
+  if (!(check_max_chi2 > 0)) throw InvalidArgument("check_max_chi2 must be > 0");
   search.validate();
   point_map.validate();
   point_match.validate();
@@ -263,6 +266,7 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
   out.poses.assign(n, Pose2());
   out.fallback.assign(n, false);
   out.anchored_step.assign(n, false);
+  out.checked_step.assign(n, false);
   out.step_hessian.assign(n, Eigen::Matrix3d::Zero());
   out.step_alternatives.assign(n, {});
   std::vector<ScanPoints> points;
@@ -381,6 +385,37 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
         best = refineBest(submap, points[k], starts, options.submap_max_shift, options.recovery_min_inliers, 0.0,
                           options.point_match, std::nullopt);
       }
+      if (!best && measured_prior && odometry && options.step_check) {
+        // The step check (IntegrateOptions::step_check): the odometry-anchored refinement, kept when
+        // it agrees with the odometry and the scan's returns judge it no worse than the odometry.
+        const PointMatchResult pm = matchScanToMap(submap, points[k], prior->T_1_2, options.point_match, odometry);
+        const double st = odometry->sigma_translation, sr = odometry->sigma_rotation;
+        const Pose2& P = prior->T_1_2;
+        const double chi2 = pm.ok ? (std::pow(pm.T_map_scan.x - P.x, 2) + std::pow(pm.T_map_scan.y - P.y, 2)) / (st * st) +
+                                        std::pow(wrapAngle(pm.T_map_scan.theta - P.theta) / sr, 2)
+                                  : 0.0;
+        if (pm.ok && pm.inlier_fraction >= options.check_min_inliers && chi2 <= options.check_max_chi2) {
+          const std::size_t first_c = k > options.search_conflict_scans ? k - options.search_conflict_scans : 0;
+          const double c_refined =
+              freeConflict(out.maps, points, out.poses, first_c, k, pm.T_map_scan, options.search_free_margin);
+          const double c_odometry = freeConflict(out.maps, points, out.poses, first_c, k, P, options.search_free_margin);
+          const double n_k = static_cast<double>(std::max<std::size_t>(1, points[k].size()));
+          const double odometry_fraction =
+              static_cast<double>(pointMapInliers(submap, points[k], P, options.point_match.inlier_distance)) / n_k;
+          if (c_refined <= options.check_max_conflict &&
+              pm.inlier_fraction - options.search_conflict_weight * c_refined >=
+                  odometry_fraction - options.search_conflict_weight * c_odometry) {
+            // The posterior information (returns and odometry) in the units of the point Hessian,
+            // for the pose graph (registrationCovariance divides by the point sigma squared).
+            Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+            J(0, 2) = -pm.T_map_scan.y, J(1, 2) = pm.T_map_scan.x;
+            const double ps = options.loops.point_sigma;
+            const Eigen::Matrix3d W = Eigen::Vector3d(1 / (st * st), 1 / (st * st), 1 / (sr * sr)).asDiagonal();
+            best = Refined{pm.T_map_scan, pm.inliers, pm.hessian + ps * ps * J.transpose() * W * J};
+            ++out.anchored, out.anchored_step[k] = true, out.checked_step[k] = true;
+          }
+        }
+      }
       if (!best && measured_prior && odometry && options.anchored_min_inliers > 0) {
         best = refineBest(submap, points[k], {{prior->T_1_2, degToRad(options.anchored_max_rotation_deg)}},
                           options.anchored_max_shift, options.anchored_min_inliers, 0.0, options.point_match, odometry);
@@ -399,7 +434,9 @@ IntegrationResult integrate(std::vector<PartialMap> maps, const ScanOdometry& od
     // An anchored step is as uncertain as the odometry it leaned on: the graph weighs it like a
     // fallback, so the loops can still bend it (odometry off by tens of degrees ends anchored too).
     std::vector<bool> weak(n, false);
-    for (std::size_t k = 0; k < n; ++k) weak[k] = out.fallback[k] || (options.anchored_weak && out.anchored_step[k]);
+    for (std::size_t k = 0; k < n; ++k)
+      weak[k] = out.fallback[k] || (options.check_weak && out.checked_step[k]) ||
+                (options.anchored_weak && out.anchored_step[k] && !out.checked_step[k]);
     LoopClosureResult lc = closeLoops({out.maps, points, weak, out.step_hessian, &out.step_alternatives}, out.poses, matcher, options.loops,
                                       options.point_map, options.point_match, options.threads, loop_progress);
     for (std::size_t k = 0; k < n; ++k) out.scan_seconds[k] += lc.end_seconds[k];

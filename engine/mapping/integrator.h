@@ -86,6 +86,28 @@ struct IntegrateOptions {
   double anchored_max_shift = 0.3;  // metres
   double anchored_max_rotation_deg = 15;
   bool anchored_weak = false;  // weigh an anchored step in the pose graph like a fallback
+  // The step check: before a step with odometry falls back to it, the refinement from the odometry
+  // with the odometry as its prior (odometry_sigma_*) is kept when it is consistent with the
+  // odometry and not worse than it by the scan's own evidence: the correction it makes is within
+  // check_max_chi2 of the odometry's Gaussian (3 degrees of freedom: 11.34 is the 99% bound), at
+  // least check_min_inliers of the returns agree with the submap, at most check_max_conflict lie in
+  // space the last search_conflict_scans scans saw empty, and its score (agreeing less
+  // search_conflict_weight times contradicting returns) is at least the odometry's own. A fallback is
+  // then a step where the returns speak against every placement but the odometry, not one where too
+  // few of them agree for the fractions above (an open hall: walls far, pillars and clutter, most
+  // far returns too sparse to agree with anything). The prior keeps the odometry along the
+  // directions the returns leave open, and the pose graph gets the step's posterior covariance (the
+  // returns' information plus the odometry's). Such a step counts in IntegrationResult::anchored.
+  // Off by default: it takes acapulco's fallbacks from 180 to 79 and places those steps closer to
+  // the reference than the odometry (median 6.4 against 7.4 cm), but the ATE there is decided by the
+  // loops (0.781 -> 0.765 m), csail's goes from 0.096 to 0.101 m, and on orebro, whose few odometry
+  // steps sit between searched ones, four checked steps (each within 6 cm of the reference) change
+  // the searched steps after them and its ATE goes from 0.108 to 1.22 m (docs/integration.md).
+  bool step_check = false;
+  bool check_weak = false;  // weigh such a step in the pose graph like a fallback
+  double check_min_inliers = 0.1;
+  double check_max_chi2 = 11.34;
+  double check_max_conflict = 0.05;
   // The odometry increment as a Gaussian prior of the refinement (0: none): it fixes what the
   // returns leave open, the position along a featureless corridor.
   double odometry_sigma_translation = 0.1;  // metres
@@ -156,8 +178,9 @@ struct IntegrationResult {
   std::vector<std::vector<StepAlternative>> step_alternatives;
   std::size_t alternatives_taken = 0;  // steps loop closure moved to one of their alternatives
   std::size_t fallbacks = 0;
-  std::size_t anchored = 0;            // steps placed by the odometry-anchored refinement (anchored_min_inliers)
+  std::size_t anchored = 0;            // steps placed by the odometry-anchored refinement (step_check, anchored_min_inliers)
   std::vector<bool> anchored_step;     // per scan: placed so (scan 0: false)
+  std::vector<bool> checked_step;      // per scan: placed by the step check (scan 0: false)
   std::size_t odometry_intervals = 0;  // intervals with an odometry prior
   std::size_t searched = 0;            // steps placed by hypotheses (search_without_odometry)
   std::size_t loops_tried = 0;         // loop candidates verified

@@ -365,4 +365,49 @@ std::size_t pointMapInliers(const PointMap& map, const ScanPoints& scan, const P
   return n;
 }
 
+namespace {
+// Metres: two returns of one scan further apart than this are not taken to lie on one surface.
+constexpr double kScanLineGap = 1.0;
+}  // namespace
+
+Eigen::Matrix3d pointMapInformation(const PointMap& map, const ScanPoints& scan, const Pose2& T, double inlier_distance) {
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  const PoseApplier apply(T);
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    const Vec2 q = apply(scan.points[i]);
+    const Vec2 v = apply.rotate(scan.view[i]);
+    double r = 0;
+    if (!agrees(map, q, v, 2 * inlier_distance, inlier_distance, &r)) continue;
+    Vec2 n = Vec2::Zero();
+    if (!std::isnan(r)) {
+      n = map.normal(map.nearest(q, v, 2 * inlier_distance, true));
+    } else {
+      // No line in the map (too sparse there), but the return and its neighbours in the scan may
+      // still lie on one: a far wall seen at a grazing angle, whose returns agree with the map's
+      // samples point to point without saying where along the wall they are. With both neighbours
+      // near, the line through them if it passes the return; with one, the line to it.
+      const bool has_a = i > 0 && (scan.points[i - 1] - scan.points[i]).norm() < kScanLineGap;
+      const bool has_b = i + 1 < scan.size() && (scan.points[i + 1] - scan.points[i]).norm() < kScanLineGap;
+      const auto normalOf = [](const Vec2& d) { return Vec2(Vec2(-d.y(), d.x()).normalized()); };
+      if (has_a && has_b) {
+        const Vec2 a = apply(scan.points[i - 1]), b = apply(scan.points[i + 1]);
+        if ((b - a).norm() > 1e-9 && std::abs(normalOf(b - a).dot(q - a)) < inlier_distance) n = normalOf(b - a);
+      } else if (has_a || has_b) {
+        const Vec2 c = apply(scan.points[has_a ? i - 1 : i + 1]);
+        if ((q - c).norm() > 1e-9) n = normalOf(q - c);
+      }
+    }
+    if (!n.isZero()) {
+      const Eigen::Vector3d J(n.x(), n.y(), n.dot(Vec2(-q.y(), q.x())));
+      H += J * J.transpose();
+    } else {
+      // A return on no line (a post's edge, clutter) fixes the pose in both directions.
+      Eigen::Matrix<double, 2, 3> J;
+      J << 1, 0, -q.y(), 0, 1, q.x();
+      H += J.transpose() * J;
+    }
+  }
+  return H;
+}
+
 }  // namespace selfloc

@@ -184,4 +184,13 @@ std::vector<PoseCandidate> searchScanOnMap(const PointMap& map, const ScanPoints
 std::size_t pointMapInliers(const PointMap& map, const ScanPoints& scan, const Pose2& T_map_scan,
                             double inlier_distance);
 
+// What the returns that agree with the map (as pointMapInliers counts them) say about the pose, per
+// return and unit of distance, for a left perturbation of T_map_scan: a return on a line fixes the
+// pose along the line's normal only (PointMatchResult::hessian holds those alone), and so does one
+// whose scan neighbours (within 1 m) lie on a line through it (or its one neighbour within 1 m); one that agrees with a map point that
+// has no line and has no such neighbours (a post's edge, a leg, clutter) fixes it in both directions. Its eigen-directions with small eigenvalues are the ones the scene
+// leaves open (along a featureless corridor), whatever fixes the others.
+Eigen::Matrix3d pointMapInformation(const PointMap& map, const ScanPoints& scan, const Pose2& T_map_scan,
+                                    double inlier_distance);
+
 }  // namespace selfloc

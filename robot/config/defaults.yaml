@@ -311,6 +311,11 @@ integrate:
   anchored_max_shift: 0.3  # m: the most it may move the odometry
   anchored_max_rotation_deg: 15.0  # deg
   anchored_weak: false  # weigh anchored steps like fallbacks in the pose graph
+  step_check: false  # before a fallback: the odometry-anchored refinement if consistent with the odometry
+  check_weak: false  # weigh checked steps like fallbacks in the pose graph
+  check_min_inliers: 0.1
+  check_max_chi2: 11.34  # of the correction under the odometry sigmas (3 dof)
+  check_max_conflict: 0.05  # returns in free space, at most
   guess_sigma_translation: 0.0  # m: last motion as a prior of the hypotheses (0: none)
   guess_sigma_rotation_deg: 20.0  # deg
   search_restart_offset: 0.2  # m

@@ -270,6 +270,11 @@ template <class V> void fields(V& v, IntegrateOptions& o) {
   v.field("anchored_max_shift", o.anchored_max_shift, "m: the most it may move the odometry");
   v.field("anchored_max_rotation_deg", o.anchored_max_rotation_deg, "deg");
   v.field("anchored_weak", o.anchored_weak, "weigh anchored steps like fallbacks in the pose graph");
+  v.field("step_check", o.step_check, "before a fallback: the odometry-anchored refinement if consistent with the odometry");
+  v.field("check_weak", o.check_weak, "weigh checked steps like fallbacks in the pose graph");
+  v.field("check_min_inliers", o.check_min_inliers, "");
+  v.field("check_max_chi2", o.check_max_chi2, "of the correction under the odometry sigmas (3 dof)");
+  v.field("check_max_conflict", o.check_max_conflict, "returns in free space, at most");
   v.field("guess_sigma_translation", o.guess_sigma_translation, "m: last motion as a prior of the hypotheses (0: none)");
   v.field("guess_sigma_rotation_deg", o.guess_sigma_rotation_deg, "deg");
   v.field("search_restart_offset", o.search_restart_offset, "m");

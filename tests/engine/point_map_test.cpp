@@ -75,6 +75,35 @@ TEST(PointMap, BareCorridorTakesThePositionAlongItFromThePrior) {
   EXPECT_LT(free.hessian(0, 0), 1e-6 * free.hessian(1, 1));
 }
 
+// The information of the agreeing returns: a bare corridor leaves x open (an eigenvalue of about
+// zero along it, the walls' returns in the other two); a pillar in it (a small square, too small for
+// lines of its own at range) fixes x through its returns point to point, which the point-to-line
+// Hessian does not count.
+TEST(PointMap, InformationSeesTheDirectionACorridorLeavesOpenAndAPillarFixes) {
+  const std::vector<Segment> corridor = {{{-30, 0}, {30, 0}}, {{30, 3}, {-30, 3}}};
+  const Pose2 truth(0.5, 1.5, 0.0);
+  {
+    const PointMap map({worldPoints(corridor, Pose2(0, 1.5, 0))});
+    const ScanPoints scan = scanPoints(testing::castFreeSpace(corridor, truth));
+    const Eigen::Matrix3d H = pointMapInformation(map, scan, truth, 0.05);
+    EXPECT_EQ(H, H.transpose());
+    EXPECT_LT(H(0, 0), 1e-6 * H(1, 1));
+    EXPECT_GT(H(1, 1), 100.0);  // every return on a wall counts once along its normal (y)
+  }
+  std::vector<Segment> with_pillar = corridor;
+  const double c = 0.04;  // a 8 cm post at x = 4, y = 1.5
+  with_pillar.push_back({{4 - c, 1.5 - c}, {4 - c, 1.5 + c}});
+  with_pillar.push_back({{4 - c, 1.5 + c}, {4 + c, 1.5 + c}});
+  with_pillar.push_back({{4 + c, 1.5 + c}, {4 + c, 1.5 - c}});
+  with_pillar.push_back({{4 + c, 1.5 - c}, {4 - c, 1.5 - c}});
+  const PointMap map({worldPoints(with_pillar, Pose2(0, 1.5, 0))});
+  const ScanPoints scan = scanPoints(testing::castFreeSpace(with_pillar, truth));
+  const Eigen::Matrix3d H = pointMapInformation(map, scan, truth, 0.05);
+  EXPECT_GE(H(0, 0), 1.0);  // at least one return of the post agrees point to point
+  const PointMatchResult r = matchScanToMap(map, scan, truth);
+  EXPECT_LT(r.hessian(0, 0), 1e-6 * r.hessian(1, 1));  // the lines alone leave x open
+}
+
 TEST(PointMap, TooFewPointsIsNotOk) {
   const PointMap empty(std::vector<ScanPoints>{});
   const ScanPoints scan = scanPoints(testing::castFreeSpace(testing::irregularRoom(), Pose2(1, 1, 0)));
