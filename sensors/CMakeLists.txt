@@ -25,6 +25,7 @@ add_library(selfloc_sensors
   omni/edge_tracker.cpp
   omni/triangulation.cpp
   omni/omni_localizer.cpp
+  omni/relocalization.cpp
   omni/drive_dir.cpp
   sim/floor_plan.cpp
   sim/laser_sim.cpp

@@ -150,7 +150,7 @@ int runSimulate(const SimulateArgs& a) {
 }
 
 struct BenchArgs {
-  std::string plan, mirror = "cone", json;
+  std::string plan, mirror = "cone", json, details;
   int frames = 10;
   std::uint64_t seed = 1;
   sim::OmniRenderOptions render;
@@ -171,6 +171,9 @@ int runBench(const BenchArgs& a) {
   const auto poses = sim::randomFreePoses(plan, a.frames, a.seed);
   omni::EdgeScore total;
   std::vector<double> ms;
+  std::string details =
+      "# frame landmark eligible contrast true_azimuth_deg azimuth_error_deg true_distance_m distance_m "
+      "rel_error true_contact_rho_px contact_rho_px strength (matched edges whose contact is imaged within 2 m)\n";
   for (int k = 0; k < a.frames; ++k) {
     const sim::OmniFrame f = sim::renderOmniFrame(plan, sensor, poses[k], a.render, a.seed * 7919 + k);
     std::vector<omni::RadialEdge> edges;
@@ -181,7 +184,21 @@ int runBench(const BenchArgs& a) {
       best = std::min(best, msSince(t0));
     }
     ms.push_back(best);
-    total.add(omni::scoreEdges(edges, f.edges));
+    const omni::EdgeScore score = omni::scoreEdges(edges, f.edges);
+    const auto eligible = sim::eligibleEdges(f.edges);
+    for (const auto& m : score.matches) {
+      const auto& t = f.edges[static_cast<std::size_t>(m.truth)];
+      const auto& e = edges[static_cast<std::size_t>(m.reported)];
+      if (!t.contact_imaged || t.distance_m > 2.0) continue;
+      details += fmt::format("{} {} {} {:.1f} {:.3f} {:.4f} {:.4f} {} {} {:.3f} {:.3f} {:.1f}\n", k, t.landmark,
+                             eligible[static_cast<std::size_t>(m.truth)] ? 1 : 0, t.contrast, wrapDeg(t.azimuth_rad),
+                             radToDeg(wrapAngle(e.azimuth_rad - t.azimuth_rad)), t.distance_m,
+                             e.distance_m ? fmt::format("{:.4f}", *e.distance_m) : std::string("null"),
+                             e.distance_m ? fmt::format("{:.4f}", (*e.distance_m - t.distance_m) / t.distance_m)
+                                          : std::string("inf"),
+                             t.contact_rho_px, e.contact_rho_px, e.strength);
+    }
+    total.add(score);
     std::fprintf(stderr, "\romni bench: frame %d/%d", k + 1, a.frames);
   }
   std::fprintf(stderr, "\n");
@@ -201,6 +218,7 @@ int runBench(const BenchArgs& a) {
   j["threads"] = 1;
   std::printf("%s\n", j.dump(1).c_str());
   if (!a.json.empty()) writeFileAtomically(a.json, j.dump(1) + "\n");
+  if (!a.details.empty()) writeFileAtomically(a.details, details);
   return 0;
 }
 
@@ -243,6 +261,11 @@ int runOmniCommand(int argc, char** argv) {
   simulate->add_option("--odometry-scale-error", sa.drive.odometry_scale_error, "relative error of travelled lengths")->capture_default_str();
   simulate->add_option("--odometry-yaw-drift", sa.drive.odometry_yaw_drift_rad_per_m, "heading drift, rad per metre")->capture_default_str();
   simulate->add_option("--seed", sa.drive.seed, "seed of the odometry and image noise")->capture_default_str();
+  simulate->add_option("--carried-at", sa.drive.carried_at,
+                       "kidnap: before this frame the robot is carried ahead along the route, unseen by the odometry "
+                       "(0: never)")->capture_default_str();
+  simulate->add_option("--carried-frames", sa.drive.carried_frames, "how far it is carried, in frames of the route")
+      ->capture_default_str();
   addRenderOptions(simulate, sa.render);
 
   BenchArgs ba;
@@ -255,6 +278,9 @@ int runOmniCommand(int argc, char** argv) {
   bench->add_option("--frames", ba.frames, "rendered frames")->capture_default_str();
   bench->add_option("--seed", ba.seed, "seed of the poses and noise")->capture_default_str();
   bench->add_option("--json", ba.json, "also write the figures here");
+  bench->add_option("--details", ba.details,
+                    "write one line per matched edge whose floor contact is imaged within 2 m: its true and detected "
+                    "azimuth, distance and contact radius");
   addRenderOptions(bench, ba.render);
 
   // ---- ROOM FOR omniloc: `omni tracks`, `omni localize` ----

@@ -95,7 +95,7 @@ std::string localizeJson(const OmniLocalizeRun& run) {
     j["poses"].push_back({run.t[k], p.x, p.y, p.theta});
     const auto& f = run.frames[k];
     j["frames"].push_back({{"detections", f.detections}, {"tracks", f.tracks}, {"associated", f.associated},
-                           {"used", f.used},
+                           {"used", f.used}, {"lost", f.lost}, {"relocalized", f.relocalized},
                            {"sigma_xy_m", std::sqrt(std::max(0.0, 0.5 * (f.cov(0, 0) + f.cov(1, 1))))},
                            {"sigma_theta_rad", std::sqrt(std::max(0.0, f.cov(2, 2)))}});
   }

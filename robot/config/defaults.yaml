@@ -507,6 +507,9 @@ omni:
     long_run_px: 30.0  # px: ... unless it is at least this long
     suppression_deg: 0.6  # deg: non-maximum suppression across azimuth
     contact_search_px: 4.0  # px: the floor contact is looked for this far out of the run's end
+    contact_samples: 6  # floor/wall boundary samples on each side of the line ...
+    contact_first_arc_px: 2.0  # px: ... from this arc away from it, 1 px apart
+    contact_agree_px: 1.0  # px: the two sides' floor contacts are averaged when this close
     blind_margin_px: 0.5  # px: an end this close to a mirror part boundary is no contact
   localizer:
     tracker:
@@ -562,6 +565,29 @@ omni:
       min_age_frames: 2  # frames an edge must have been tracked
       near_distance_m: 1.0  # m: nearer edges score fully, farther ones as 1/D
       ahead_weight: 0.3  # score of an edge ahead or behind (1: lateral)
+    recovery:
+      enabled: true  # detect a lost pose filter and re-localize from the map
+      min_ranged_tracks: 3  # tracks with a distance a frame needs to test the filter
+      min_consistent_share: 0.34  # a frame is inconsistent when fewer of them fit a map edge
+      lost_frames: 4  # inconsistent frames in a row: lost
+      confirm_frames: 2  # re-localizations on consecutive frames that must agree ...
+      agree_position_m: 0.15  # m: ... to within this ...
+      agree_heading_rad: 0.07  # rad: ... and this
+      restart_sigma_xy_m: 0.05  # m: the restarted filter's position sigma (at least)
+      restart_sigma_theta_rad: 0.02  # rad: its heading sigma (at least)
+      relocalization:
+        gate_sigmas: 3.0  # a detection is explained within this many sigmas
+        ambiguity_margin: 4.0  # a match refines the pose only if no other map edge fits within this
+        min_pair_separation_m: 0.25  # m: two points this close fix no heading
+        min_range_m: 0.15  # m: map edges considered lie beyond this ...
+        max_range_m: 8.0  # m: ... and within this of a hypothesis
+        min_inliers: 5  # detections the answer must explain ...
+        min_distance_inliers: 2  # ... of which this many with a matching distance
+        min_inlier_share: 0.5  # ... and this share of the detections with a distance
+        min_score_margin: 2.0  # score the best must beat every distinct pose by
+        distinct_position_m: 0.3  # m: poses further apart are distinct ...
+        distinct_heading_rad: 0.17  # rad: ... or turned more
+        refine_best: 24  # hypotheses refined after the first scoring
 planning:
   obstacles:
     unknown_is_obstacle: true  # unknown cells are obstacles; --unknown overrides

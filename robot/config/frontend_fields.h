@@ -99,6 +99,9 @@ template <class V> void fields(V& v, omni::RadialEdgeOptions& o) {
   v.field("long_run_px", o.long_run_px, "px: ... unless it is at least this long");
   v.field("suppression_deg", o.suppression_deg, "deg: non-maximum suppression across azimuth");
   v.field("contact_search_px", o.contact_search_px, "px: the floor contact is looked for this far out of the run's end");
+  v.field("contact_samples", o.contact_samples, "floor/wall boundary samples on each side of the line ...");
+  v.field("contact_first_arc_px", o.contact_first_arc_px, "px: ... from this arc away from it, 1 px apart");
+  v.field("contact_agree_px", o.contact_agree_px, "px: the two sides' floor contacts are averaged when this close");
   v.field("blind_margin_px", o.blind_margin_px, "px: an end this close to a mirror part boundary is no contact");
 }
 
@@ -143,6 +146,35 @@ template <class V> void fields(V& v, omni::ReferenceSelectionOptions& o) {
   v.field("ahead_weight", o.ahead_weight, "score of an edge ahead or behind (1: lateral)");
 }
 
+// The measurement sigmas of the re-localization are the localizer's own (not listed here).
+template <class V> void fields(V& v, omni::RelocalizationOptions& o) {
+  v.field("gate_sigmas", o.gate_sigmas, "a detection is explained within this many sigmas");
+  v.field("ambiguity_margin", o.ambiguity_margin, "a match refines the pose only if no other map edge fits within this");
+  v.field("min_pair_separation_m", o.min_pair_separation_m, "m: two points this close fix no heading");
+  v.field("min_range_m", o.min_range_m, "m: map edges considered lie beyond this ...");
+  v.field("max_range_m", o.max_range_m, "m: ... and within this of a hypothesis");
+  v.field("min_inliers", o.min_inliers, "detections the answer must explain ...");
+  v.field("min_distance_inliers", o.min_distance_inliers, "... of which this many with a matching distance");
+  v.field("min_inlier_share", o.min_inlier_share, "... and this share of the detections with a distance");
+  v.field("min_score_margin", o.min_score_margin, "score the best must beat every distinct pose by");
+  v.field("distinct_position_m", o.distinct_position_m, "m: poses further apart are distinct ...");
+  v.field("distinct_heading_rad", o.distinct_heading_rad, "rad: ... or turned more");
+  v.field("refine_best", o.refine_best, "hypotheses refined after the first scoring");
+}
+
+template <class V> void fields(V& v, omni::OmniRecoveryOptions& o) {
+  v.field("enabled", o.enabled, "detect a lost pose filter and re-localize from the map");
+  v.field("min_ranged_tracks", o.min_ranged_tracks, "tracks with a distance a frame needs to test the filter");
+  v.field("min_consistent_share", o.min_consistent_share, "a frame is inconsistent when fewer of them fit a map edge");
+  v.field("lost_frames", o.lost_frames, "inconsistent frames in a row: lost");
+  v.field("confirm_frames", o.confirm_frames, "re-localizations on consecutive frames that must agree ...");
+  v.field("agree_position_m", o.agree_position_m, "m: ... to within this ...");
+  v.field("agree_heading_rad", o.agree_heading_rad, "rad: ... and this");
+  v.field("restart_sigma_xy_m", o.restart_sigma_xy_m, "m: the restarted filter's position sigma (at least)");
+  v.field("restart_sigma_theta_rad", o.restart_sigma_theta_rad, "rad: its heading sigma (at least)");
+  v.section("relocalization", o.relocalization);
+}
+
 template <class V> void fields(V& v, omni::OmniLocalizerOptions& o) {
   v.section("tracker", o.tracker);
   v.section("odometry", o.odometry);
@@ -163,6 +195,7 @@ template <class V> void fields(V& v, omni::OmniLocalizerOptions& o) {
   v.field("triangulated_range_max_rel_sigma", o.triangulated_range_max_rel_sigma, "share of D a triangulated sigma must stay below");
   v.section("triangulation", o.triangulation);
   v.section("selection", o.selection);
+  v.section("recovery", o.recovery);
 }
 
 template <class V> void fields(V& v, OmniSection& o) {

@@ -51,6 +51,7 @@ EdgeScore scoreEdges(const std::vector<RadialEdge>& reported, const std::vector<
     if (used_r[i] || used_t[j]) continue;
     used_r[i] = used_t[j] = true;
     ++s.matched;
+    s.matches.push_back({i, j, d});
     if (eligible[j]) {
       ++s.eligible_found;
       s.azimuth_errors_deg.push_back(radToDeg(d));

@@ -10,6 +10,12 @@
 
 namespace selfloc::omni {
 
+// One reported edge matched to a true edge (indices into the two lists of one frame).
+struct EdgeMatch {
+  int reported = -1, truth = -1;
+  double azimuth_error_rad = 0.0;
+};
+
 struct EdgeScore {
   int reported = 0, matched = 0;        // matched: reported edges matched to any visible true edge
   int eligible = 0, eligible_found = 0;
@@ -17,6 +23,7 @@ struct EdgeScore {
   std::vector<double> distance_rel_errors;   // |error| / distance of matched edges with contact <= 2 m;
                                              // a null distance enters as +inf
   std::vector<double> eligible_distance_rel_errors;  // the same over eligible true edges only
+  std::vector<EdgeMatch> matches;            // of the last scoreEdges call (add() does not merge them)
   void add(const EdgeScore& other);
   double recall() const { return eligible ? double(eligible_found) / eligible : 1.0; }
   double precision() const { return reported ? double(matched) / reported : 1.0; }

@@ -11,7 +11,21 @@
 
 namespace selfloc::omni {
 
+void OmniRecoveryOptions::validate() const {
+  relocalization.validate();
+  if (min_ranged_tracks < 1) throw InvalidArgument("OmniRecoveryOptions.min_ranged_tracks must be >= 1");
+  if (!(min_consistent_share > 0.0 && min_consistent_share <= 1.0))
+    throw InvalidArgument("OmniRecoveryOptions.min_consistent_share must lie in (0, 1]");
+  if (lost_frames < 1) throw InvalidArgument("OmniRecoveryOptions.lost_frames must be >= 1");
+  if (confirm_frames < 1) throw InvalidArgument("OmniRecoveryOptions.confirm_frames must be >= 1");
+  for (const auto& [v, name] : {std::pair{agree_position_m, "agree_position_m"}, {agree_heading_rad, "agree_heading_rad"},
+                                {restart_sigma_xy_m, "restart_sigma_xy_m"}, {restart_sigma_theta_rad, "restart_sigma_theta_rad"}})
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw InvalidArgument(std::string("OmniRecoveryOptions.") + name + " must be finite and > 0, got " + std::to_string(v));
+}
+
 void OmniLocalizerOptions::validate() const {
+  recovery.validate();
   tracker.validate();
   odometry.validate();
   triangulation.validate();
@@ -117,6 +131,7 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
     PointMeasurement update;  // what corrects the pose: bearing, and a measured distance if any
   };
   std::vector<Candidate> cand;
+  OmniFrameResult res;
   const auto& tracks = tracker_.tracks();
   for (std::size_t k = 0; k < tracks.size(); ++k) {
     const EdgeTrack& tr = tracks[k];
@@ -138,12 +153,16 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
         assoc.range_sigma_m = std::hypot(tri->second, o_.distance_sigma_floor_m);
       }
 
+    // The filter's consistency (recovery): does a track with a distance fit some map edge in the gate?
+    const bool ranged = assoc.range_m.has_value();
+    if (ranged) ++res.ranged;
     auto it = labels_.find(tr.id);
     if (it != labels_.end()) {
       const PointInnovation in = pointInnovation(ekf_, landmarks_[static_cast<std::size_t>(it->second.landmark)], assoc);
       if (in.mahalanobis2 <= gateOf(in)) {
         it->second.failures = 0;
         cand.push_back({true, in.mahalanobis2, k, it->second.landmark, upd});
+        if (ranged) ++res.consistent;
         continue;
       }
       if (++it->second.failures < o_.label_max_failures) continue;
@@ -165,6 +184,7 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
         second = d2;
       }
     }
+    if (ranged && best_l >= 0 && best <= 0.0) ++res.consistent;
     if (best_l < 0 || best > 0.0 || second - best < o_.ambiguity_margin) continue;
     cand.push_back({false, best, k, best_l, upd});
   }
@@ -193,7 +213,6 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
   if (std::hypot(increment.x, increment.y) > 1e-3) motion = std::atan2(increment.y, increment.x);
   const auto chosen = selectReferenceEdges(refs, motion, o_.selection);
 
-  OmniFrameResult res;
   for (std::size_t i : chosen) {
     const Candidate& c = assoc[i];
     const PointInnovation in = pointInnovation(ekf_, landmarks_[static_cast<std::size_t>(c.landmark)], c.update);
@@ -201,12 +220,62 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
     ekf_ = applyInnovation(ekf_, in);
     ++res.used;
   }
+
+  // Recovery: lost after several inconsistent frames in a row; then re-localized from the map alone.
+  if (o_.recovery.enabled) {
+    if (static_cast<int>(res.ranged) >= o_.recovery.min_ranged_tracks) {
+      if (static_cast<double>(res.consistent) < o_.recovery.min_consistent_share * static_cast<double>(res.ranged)) {
+        ++inconsistent_run_;
+      } else {
+        inconsistent_run_ = 0;
+        lost_ = false;
+        agreeing_ = 0;
+      }
+    }
+    if (inconsistent_run_ >= o_.recovery.lost_frames) lost_ = true;
+    if (lost_) res.relocalized = recover(odometry, edges);
+  }
+  res.lost = lost_;
   res.pose = ekf_.pose();
   res.cov = ekf_.cov;
   res.detections = edges.size();
   res.tracks = tracks.size();
   res.associated = assoc.size();
   return res;
+}
+
+bool OmniLocalizer::recover(const Pose2& odometry, const std::vector<EdgeObservation>& edges) {
+  RelocalizationOptions ro = o_.recovery.relocalization;
+  // The measurement model is the localizer's own.
+  ro.bearing_sigma_rad = o_.bearing_sigma_rad;
+  ro.distance_sigma_floor_m = o_.distance_sigma_floor_m;
+  ro.distance_sigma_rel = o_.distance_sigma_rel;
+  ro.distance_sigma_quad_per_m = o_.distance_sigma_quad_per_m;
+  std::vector<EdgeObservation> z = edges;
+  if (!o_.use_distance)
+    for (auto& e : z) e.distance_m.reset();
+  const auto r = relocalize(landmarks_, z, ro);
+  if (!r) {
+    agreeing_ = 0;
+    return false;
+  }
+  bool agrees = false;
+  if (agreeing_ > 0) {
+    const Pose2 predicted = pending_pose_ * relativePose(pending_odometry_, odometry);
+    const Pose2 d = relativePose(predicted, r->pose);
+    agrees = std::hypot(d.x, d.y) <= o_.recovery.agree_position_m && std::abs(d.theta) <= o_.recovery.agree_heading_rad;
+  }
+  agreeing_ = agrees ? agreeing_ + 1 : 1;
+  pending_pose_ = r->pose;
+  pending_odometry_ = odometry;
+  if (agreeing_ < o_.recovery.confirm_frames) return false;
+  const double sxy = o_.recovery.restart_sigma_xy_m, st = o_.recovery.restart_sigma_theta_rad;
+  ekf_ = PoseEkfState::at(r->pose, r->cov + Eigen::Vector3d(sxy * sxy, sxy * sxy, st * st).asDiagonal().toDenseMatrix());
+  labels_.clear();
+  lost_ = false;
+  inconsistent_run_ = 0;
+  agreeing_ = 0;
+  return true;
 }
 
 }  // namespace selfloc::omni

@@ -18,9 +18,30 @@
 #include "engine/localization/pose_ekf.h"
 #include "engine/geometry/pose2.h"
 #include "sensors/omni/edge_tracker.h"
+#include "sensors/omni/relocalization.h"
 #include "sensors/omni/triangulation.h"
 
 namespace selfloc::omni {
+
+// When the pose filter is lost and how it finds itself again. A frame tests the filter when enough
+// persistent tracks carry a distance (measured at the floor contact or triangulated): the filter is
+// consistent when their innovations against the map fit the gates. Lost after `lost_frames`
+// inconsistent frames in a row; then every frame is re-localized from the map alone
+// (sensors/omni/relocalization.h), and the filter restarts at the re-localized pose once
+// `confirm_frames` consecutive answers agree through the odometry.
+struct OmniRecoveryOptions {
+  bool enabled = true;
+  int min_ranged_tracks = 3;          // a frame tests the filter only with this many ranged tracks
+  double min_consistent_share = 0.34; // ... and is inconsistent when fewer of them fit a map edge
+  int lost_frames = 4;                // inconsistent frames in a row: lost
+  int confirm_frames = 2;             // re-localizations on consecutive frames that must agree ...
+  double agree_position_m = 0.15;     // ... to within these
+  double agree_heading_rad = 0.07;
+  double restart_sigma_xy_m = 0.05;   // the restarted filter's uncertainty (at least the re-localization's)
+  double restart_sigma_theta_rad = 0.02;
+  RelocalizationOptions relocalization;
+  void validate() const;              // InvalidArgument naming the field
+};
 
 struct OmniLocalizerOptions {
   EdgeTrackerOptions tracker;
@@ -43,6 +64,7 @@ struct OmniLocalizerOptions {
                                                   // its sigma is below this fraction of the distance
   TriangulationOptions triangulation;
   ReferenceSelectionOptions selection;
+  OmniRecoveryOptions recovery;
   void validate() const;  // InvalidArgument naming the field
 };
 
@@ -54,6 +76,10 @@ struct OmniFrameResult {
   std::size_t tracks = 0;      // alive after the frame
   std::size_t associated = 0;  // tracks associated to a map edge
   std::size_t used = 0;        // of these, corrections applied (section 3.3 selection, re-gated)
+  std::size_t ranged = 0;      // persistent tracks with a distance that tested the filter ...
+  std::size_t consistent = 0;  // ... and of these, those that fit a map edge within the gate
+  bool lost = false;           // the filter is lost after this frame (OmniRecoveryOptions)
+  bool relocalized = false;    // this frame restarted the filter at a re-localized pose
 };
 
 class OmniLocalizer {
@@ -67,6 +93,7 @@ class OmniLocalizer {
 
   const EdgeTracker& tracker() const { return tracker_; }
   const PoseEkfState& state() const { return ekf_; }
+  bool lost() const { return lost_; }
   // The map edge (index into the landmarks) a live track is held to, -1 when none.
   int landmarkOf(int track_id) const;
 
@@ -83,6 +110,15 @@ class OmniLocalizer {
   std::optional<Pose2> last_odometry_;
   std::unordered_map<int, Label> labels_;
   std::size_t frame_ = 0;
+  // Recovery: inconsistent frames in a row, whether lost, and the re-localizations that agree so far
+  // (the last one and the odometry pose of its frame).
+  int inconsistent_run_ = 0;
+  bool lost_ = false;
+  int agreeing_ = 0;
+  Pose2 pending_pose_, pending_odometry_;
+  // Re-localizes from this frame's detections (distances measured or triangulated by their tracks);
+  // true when the filter restarted.
+  bool recover(const Pose2& odometry, const std::vector<EdgeObservation>& edges);
 };
 
 }  // namespace selfloc::omni

@@ -123,6 +123,9 @@ void RadialEdgeOptions::validate() const {
   if (!(rim_reach_px >= 0.0)) throw InvalidArgument("radial edges rim_reach_px must be >= 0");
   if (!(long_run_px >= min_run_px)) throw InvalidArgument("radial edges long_run_px must be >= min_run_px");
   if (!(blind_margin_px >= 0.0)) throw InvalidArgument("radial edges blind_margin_px must be >= 0");
+  if (contact_samples < 2 || contact_samples > 32) throw InvalidArgument("radial edges contact_samples must lie in [2, 32]");
+  if (!(contact_first_arc_px >= 0.5)) throw InvalidArgument("radial edges contact_first_arc_px must be >= 0.5");
+  if (!(contact_agree_px >= 0.0)) throw InvalidArgument("radial edges contact_agree_px must be >= 0");
 }
 
 RadialEdgeDetector::RadialEdgeDetector(const OmniSensor& sensor, const RadialEdgeOptions& options)
@@ -132,6 +135,67 @@ RadialEdgeDetector::RadialEdgeDetector(const OmniSensor& sensor, const RadialEdg
   pano_ = makePanorama(sensor_, options_.panorama);
   bands_ = floorBands(sensor_);
   junction_px_ = junctionImageRadius(sensor_);
+}
+
+std::optional<RadialEdgeDetector::LineContact> RadialEdgeDetector::floorLineContact(
+    const std::vector<std::pair<double, double>>& pts) const {
+  // The band of the points (all on one; a point on the band's edge is too near the junction to trust).
+  const FloorBand* band = nullptr;
+  for (const auto& b : bands_)
+    if (pts.front().second > b.rho_min_px && pts.front().second < b.rho_max_px) band = &b;
+  if (!band) return std::nullopt;
+  std::vector<Vec2> q;
+  std::vector<double> slope;  // dD / drho at each point, m per px
+  q.reserve(pts.size());
+  for (const auto& [da, rho] : pts) {
+    if (!(rho > band->rho_min_px && rho < band->rho_max_px)) return std::nullopt;
+    const auto D = floorDistance(sensor_, rho);
+    const auto D1 = floorDistance(sensor_, std::min(rho + 0.25, band->rho_max_px));
+    const auto D0 = floorDistance(sensor_, std::max(rho - 0.25, band->rho_min_px + 1e-6));
+    if (!D || !D0 || !D1) return std::nullopt;
+    // The floor point in a frame whose x axis is the edge's own ray.
+    q.emplace_back(*D * std::cos(da), *D * std::sin(da));
+    slope.push_back((*D1 - *D0) / (std::min(rho + 0.25, band->rho_max_px) - std::max(rho - 0.25, band->rho_min_px + 1e-6)));
+  }
+  // The wall's base: the total least squares line through the floor points.
+  Vec2 c = Vec2::Zero();
+  for (const Vec2& p : q) c += p;
+  c /= static_cast<double>(q.size());
+  double sxx = 0, sxy = 0, syy = 0;
+  for (const Vec2& p : q) {
+    const Vec2 d = p - c;
+    sxx += d.x() * d.x();
+    sxy += d.x() * d.y();
+    syy += d.y() * d.y();
+  }
+  // The principal direction of the scatter matrix.
+  const double ang = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
+  const Vec2 n(-std::sin(ang), std::cos(ang));  // the line's normal
+  // Where it meets the edge's ray (the positive x axis) and, for the check, every sample's ray.
+  if (std::abs(n.x()) < 1e-6) return std::nullopt;
+  const double x0 = n.dot(c) / n.x();
+  if (!(x0 > 0.0)) return std::nullopt;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const double D = q[k].norm();
+    const Vec2 u = q[k] / D;
+    const double along = n.dot(c) / n.dot(u);  // the line on this sample's ray
+    if (!(slope[k] > 0.0) || std::abs(D - along) / slope[k] > 1.0) return std::nullopt;
+  }
+  LineContact lc;
+  if (x0 < band->floor_min_m || x0 > band->floor_max_m) {
+    // The line meets the edge off this part of the mirror: its contact is not imaged here.
+    lc.rho_px = x0 < band->floor_min_m ? band->rho_min_px : band->rho_max_px;
+    return lc;
+  }
+  double lo = std::max(band->rho_min_px, 1e-6), hi = band->rho_max_px;
+  for (int i = 0; i < 60 && hi - lo > 1e-6; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    const auto D = floorDistance(sensor_, mid);
+    (D && *D < x0 ? lo : hi) = mid;
+  }
+  lc.rho_px = 0.5 * (lo + hi);
+  lc.distance_m = x0;
+  return lc;
 }
 
 std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
@@ -290,42 +354,51 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
 
     // The floor contact: where the floor meets the walls on either side of the line, extrapolated to the
     // line itself; the nearest of the two sides (a far side seen past an occluding edge meets the floor
-    // further out).
+    // further out), or both when they agree.
     const double coarse = pano_.radiusOfColumn(run.first_strong);
-    double contact = coarse;
-    double best_side = 1e9;
     const double S = options_.contact_search_px;
+    struct Side {
+      double rho = 0.0;
+      bool floor_line = false;         // from the floor line (then `distance` is the contact's, nullopt when
+      std::optional<double> distance;  // the line meets the ray off the band: not imaged)
+    };
+    std::vector<Side> sides;
     for (int side = -1; side <= 1; side += 2) {
-      double sx = 0, sy = 0, sxx = 0, sxy = 0;
-      int m = 0;
-      std::vector<std::pair<double, double>> pts;
+      std::vector<std::pair<double, double>> pts;  // (azimuth offset, boundary radius)
       // Follow the floor/wall boundary away from the line: it may run inward or outward steeply.
-      double expect = coarse, lo_w = coarse - S - 2.0, hi_w = coarse + S, prev_da = 0.0, prev_r = coarse;
-      for (int k = 0; k < 4; ++k) {
-        const double arc = 2.0 + k;
+      double lo_w = coarse - S - 2.0, hi_w = coarse + S;
+      for (int k = 0; k < options_.contact_samples; ++k) {
+        const double arc = options_.contact_first_arc_px + k;
         const double da = side * arc / std::max(coarse, 4.0);
         if (pts.size() >= 2) {
-          const double sl = (pts.back().second - pts[pts.size() - 2].second) / (pts.back().first - pts[pts.size() - 2].first);
-          expect = prev_r + sl * (da - prev_da);
+          const auto& p1 = pts[pts.size() - 2];
+          const auto& p2 = pts.back();
+          const double expect = p2.second + (p2.second - p1.second) / (p2.first - p1.first) * (da - p2.first);
           lo_w = expect - 1.5;
           hi_w = expect + 1.5;
         } else if (pts.size() == 1) {
-          lo_w = prev_r - 2.5;
-          hi_w = prev_r + 2.5;
+          lo_w = pts.back().second - 2.5;
+          hi_w = pts.back().second + 2.5;
         }
         double where = 0.0, mag = 0.0;
-        if (!radialStep(grey, sensor_.camera, e.azimuth_rad + da, lo_w, hi_w, min_step, where, mag))
-          continue;
+        if (!radialStep(grey, sensor_.camera, e.azimuth_rad + da, lo_w, hi_w, min_step, where, mag)) continue;
         pts.emplace_back(da, where);
-        prev_da = da;
-        prev_r = where;
-        sx += da;
-        sy += where;
-        sxx += da * da;
-        sxy += da * where;
-        ++m;
       }
-      if (m < 2) continue;
+      if (pts.size() < 2) continue;
+      if (const auto c = floorLineContact(pts)) {
+        if (c->rho_px >= coarse - S - 2.0 && c->rho_px <= coarse + 2.0 * S)
+          sides.push_back({c->rho_px, true, c->distance_m});
+        continue;
+      }
+      // Points off the floor bands (the multipart's junction): a straight line in the image instead.
+      double sx = 0, sy = 0, sxx = 0, sxy = 0;
+      const double m = static_cast<double>(pts.size());
+      for (const auto& p : pts) {
+        sx += p.first;
+        sy += p.second;
+        sxx += p.first * p.first;
+        sxy += p.first * p.second;
+      }
       const double det = m * sxx - sx * sx;
       if (std::abs(det) < 1e-18) continue;
       const double slope = (m * sxy - sx * sy) / det;
@@ -333,17 +406,29 @@ std::vector<RadialEdge> RadialEdgeDetector::detect(const cv::Mat& image) const {
       double worst = 0.0;
       for (const auto& p : pts) worst = std::max(worst, std::abs(p.second - (icpt + slope * p.first)));
       if (worst > 1.0 || icpt < coarse - S - 2.0 || icpt > coarse + 2.0 * S) continue;
-      if (icpt < best_side) {
-        best_side = icpt;
-        contact = icpt;
+      sides.push_back({icpt, false, std::nullopt});
+    }
+    Side chosen{coarse, false, std::nullopt};
+    if (!sides.empty()) {
+      std::sort(sides.begin(), sides.end(), [](const Side& a, const Side& b) { return a.rho < b.rho; });
+      chosen = sides[0];
+      // Both sides of a corner meet the floor at the same point: average them.
+      if (sides.size() == 2 && sides[1].rho - sides[0].rho <= options_.contact_agree_px &&
+          sides[0].floor_line == sides[1].floor_line && sides[0].distance.has_value() == sides[1].distance.has_value()) {
+        chosen.rho = 0.5 * (sides[0].rho + sides[1].rho);
+        if (chosen.distance) chosen.distance = 0.5 * (*sides[0].distance + *sides[1].distance);
       }
     }
-    e.contact_rho_px = contact;
-    const bool at_junction = junction_px_ && std::abs(contact - *junction_px_) <= options_.blind_margin_px;
-    bool in_band = false;
-    for (const auto& b : bands_)
-      if (contact >= b.rho_min_px && contact <= b.rho_max_px) in_band = true;
-    if (!at_junction && in_band) e.distance_m = floorDistance(sensor_, contact);
+    e.contact_rho_px = chosen.rho;
+    const bool at_junction = junction_px_ && std::abs(chosen.rho - *junction_px_) <= options_.blind_margin_px;
+    if (chosen.floor_line) {
+      if (!at_junction) e.distance_m = chosen.distance;
+    } else {
+      bool in_band = false;
+      for (const auto& b : bands_)
+        if (chosen.rho >= b.rho_min_px && chosen.rho <= b.rho_max_px) in_band = true;
+      if (!at_junction && in_band) e.distance_m = floorDistance(sensor_, chosen.rho);
+    }
     edges.push_back(e);
   }
   std::sort(edges.begin(), edges.end(), [](const RadialEdge& a, const RadialEdge& b) { return a.azimuth_rad < b.azimuth_rad; });

@@ -7,6 +7,7 @@
 // fraction of a pixel by locating the floor/wall boundary on both sides of the line, and mapped to a
 // distance through the mirror model.
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -29,6 +30,9 @@ struct RadialEdgeOptions {
   double suppression_deg = 0.6;        // non-maximum suppression across azimuth
   double contact_search_px = 4.0;      // the floor/wall boundary is looked for this far out of the run's
                                        // end (half as far in)
+  int contact_samples = 6;             // boundary samples on each side of the line ...
+  double contact_first_arc_px = 2.0;   // ... from this arc (px) away from it, 1 px apart
+  double contact_agree_px = 1.0;       // the two sides' contacts are averaged when this close
   double blind_margin_px = 0.5;        // an end this close to a part boundary (the junction) is no contact
   void validate() const;               // throws InvalidArgument naming the field
 };
@@ -54,6 +58,15 @@ class RadialEdgeDetector {
   const Panorama& panorama() const { return pano_; }
 
  private:
+  // The floor contact from boundary samples (azimuth offset from the line, image radius) on one side:
+  // the floor points of the wall's base fitted by a line on the floor and met with the edge's ray.
+  // nullopt when the samples are not all on one floor band or do not lie on a line (1 px).
+  struct LineContact {
+    double rho_px = 0.0;
+    std::optional<double> distance_m;  // nullopt: the line meets the ray off the band
+  };
+  std::optional<LineContact> floorLineContact(const std::vector<std::pair<double, double>>& pts) const;
+
   OmniSensor sensor_;
   RadialEdgeOptions options_;
   Panorama pano_;

@@ -16,6 +16,8 @@ void OmniDriveOptions::validate() const {
   if (!std::isfinite(odometry_yaw_drift_rad_per_m)) throw InvalidArgument("drive odometry_yaw_drift_rad_per_m must be finite");
   if (!(odometry_noise_m >= 0.0)) throw InvalidArgument("drive odometry_noise_m must be >= 0");
   if (!(odometry_noise_rad >= 0.0)) throw InvalidArgument("drive odometry_noise_rad must be >= 0");
+  if (carried_at < 0 || carried_at >= frames) throw InvalidArgument("drive carried_at must lie in [0, frames)");
+  if (carried_frames < 1 || carried_frames > 100000) throw InvalidArgument("drive carried_frames must lie in [1, 100000]");
 }
 
 OmniDrive planOmniDrive(const OmniPlan& plan, const OmniDriveOptions& opt) {
@@ -35,8 +37,10 @@ OmniDrive planOmniDrive(const OmniPlan& plan, const OmniDriveOptions& opt) {
     return Vec2(w[i - 1] + f * (w[i] - w[i - 1]));
   };
   OmniDrive d;
+  const int skipped = opt.carried_at > 0 ? opt.carried_frames : 0;
   for (int k = 0; k < opt.frames; ++k) {
-    const double s = length * k / (opt.frames - 1);
+    const int along = opt.carried_at > 0 && k >= opt.carried_at ? k + skipped : k;
+    const double s = length * along / (opt.frames + skipped - 1);
     const Vec2 p = at(s);
     const double b = 0.5 * opt.heading_baseline_m;
     const Vec2 dir = at(s + b) - at(s - b);
@@ -47,6 +51,10 @@ OmniDrive planOmniDrive(const OmniPlan& plan, const OmniDriveOptions& opt) {
   std::normal_distribution<double> nm(0.0, opt.odometry_noise_m), nr(0.0, opt.odometry_noise_rad);
   d.odometry.emplace_back(0.0, 0.0, 0.0);
   for (int k = 1; k < opt.frames; ++k) {
+    if (k == opt.carried_at) {  // carried: the wheels do not turn
+      d.odometry.push_back(d.odometry.back());
+      continue;
+    }
     const Pose2 inc = d.truth[k - 1].inverse() * d.truth[k];
     const double dist = inc.translation().norm();
     const Pose2 noisy((1.0 + opt.odometry_scale_error) * inc.x + (opt.odometry_noise_m > 0 ? nm(rng) : 0.0),

@@ -19,6 +19,9 @@ struct OmniDriveOptions {
   double odometry_noise_m = 0.003;      // per increment, Gaussian, each of x and y
   double odometry_noise_rad = 0.002;    // per increment, Gaussian
   std::uint64_t seed = 1;
+  int carried_at = 0;                   // > 0: before this frame the robot is carried (kidnapped) ...
+  int carried_frames = 15;              // ... this many frames' spacing ahead along the route; the
+                                        // odometry sees no motion there
   void validate() const;                // throws InvalidArgument naming the field
 };
 

@@ -42,6 +42,33 @@ TEST(OmniRadialEdges, MultipartMirrorMeetsTheAcceptanceOnRenderedFrames) {
   expectAcceptance(s);
 }
 
+// CAMERA.md section 2's example file for the multipart mirror, as written there (f = 240 px: the sphere
+// images the floor from the plate's edge at about 87 px to 2.0 m at 128 px, 2-4 % of distance per px).
+const char* kContractMultipartYaml = R"(model: multipart
+image_width: 640
+image_height: 480
+camera:
+  focal_px: 240.0
+  u0_px: 321.7
+  v0_px: 238.4
+  pinhole_height_m: 0.55
+multipart:
+  sphere_radius_m: 0.05
+  sphere_center_height_m: 0.082329
+  cone_half_angle_deg: 66.3982
+  junction_radius_m: 0.019312
+  cone_apex_height_m: 0.027771156
+  rim_radius_m: 0.031807
+)";
+
+TEST(OmniRadialEdges, TheContractsExampleMultipartFileMeetsTheAcceptance) {
+  const OmniSensor sensor = parseMirrorYaml(kContractMultipartYaml);
+  ASSERT_FALSE(sensor.isCone());
+  EXPECT_NEAR(*junctionImageRadius(sensor), 128.0, 0.5);
+  const EdgeScore s = scoreFrames(sensor, 3, 505);
+  expectAcceptance(s);
+}
+
 TEST(OmniRadialEdges, AnotherCameraAndImageSizeNeedNoRetuning) {
   OmniSensor s = exampleConeSensor();
   s.camera.image_width = 720;

@@ -123,8 +123,10 @@ struct Frame {
   std::vector<int> truth_edge;  // per detection: index into world.edges, -1 for clutter or unmapped
 };
 
+// `carried_at`: the robot is carried (kidnapped) between frames carried_at - 1 and carried_at: the true
+// poses jump there, the odometry sees no motion (0: never).
 inline std::vector<Frame> simulate(const World& w, const std::vector<Pose2>& truth, const DetectorNoise& dn,
-                                   const OdometryNoiseModel& on, unsigned seed) {
+                                   const OdometryNoiseModel& on, unsigned seed, std::size_t carried_at = 0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
   std::uniform_real_distribution<double> U(0.0, 1.0);
@@ -136,7 +138,7 @@ inline std::vector<Frame> simulate(const World& w, const std::vector<Pose2>& tru
     f.t = 0.5 * static_cast<double>(k);
     f.truth = truth[k];
     if (k > 0) {
-      const Pose2 inc = relativePose(truth[k - 1], truth[k]);
+      const Pose2 inc = k == carried_at ? Pose2() : relativePose(truth[k - 1], truth[k]);
       const double len = std::hypot(inc.x, inc.y);
       const Pose2 noisy(inc.x * on.scale + on.trans_sigma_per_m * len * N(rng),
                         inc.y * on.scale + on.trans_sigma_per_m * len * N(rng),
