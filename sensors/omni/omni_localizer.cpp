@@ -156,19 +156,7 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
     // The filter's consistency (recovery): does a track with a distance fit some map edge in the gate?
     const bool ranged = assoc.range_m.has_value();
     if (ranged) ++res.ranged;
-    auto it = labels_.find(tr.id);
-    if (it != labels_.end()) {
-      const PointInnovation in = pointInnovation(ekf_, landmarks_[static_cast<std::size_t>(it->second.landmark)], assoc);
-      if (in.mahalanobis2 <= gateOf(in)) {
-        it->second.failures = 0;
-        cand.push_back({true, in.mahalanobis2, k, it->second.landmark, upd});
-        if (ranged) ++res.consistent;
-        continue;
-      }
-      if (++it->second.failures < o_.label_max_failures) continue;
-      labels_.erase(it);
-    }
-    // Search the map: the best gated edge, if no other edge comes close to it.
+    // Search the map: the best gated edge and the runner-up, in gate-relative Mahalanobis^2.
     double best = std::numeric_limits<double>::infinity(), second = best;
     int best_l = -1;
     for (std::size_t l = 0; l < landmarks_.size(); ++l) {
@@ -182,6 +170,25 @@ OmniFrameResult OmniLocalizer::step(double t, const Pose2& odometry, const std::
         best_l = static_cast<int>(l);
       } else if (d2 < second) {
         second = d2;
+      }
+    }
+    auto it = labels_.find(tr.id);
+    if (it != labels_.end()) {
+      const PointInnovation in = pointInnovation(ekf_, landmarks_[static_cast<std::size_t>(it->second.landmark)], assoc);
+      const double d2 = in.mahalanobis2 - gateOf(in);
+      // A held map edge is kept while it stays in the gate and no other edge fits clearly better: a label
+      // held against a better fit locks the filter onto its own error (each update moves the estimate so
+      // that the same wrong labels stay in their gates).
+      if (d2 <= 0.0 && !(best_l != it->second.landmark && d2 - best >= o_.ambiguity_margin)) {
+        it->second.failures = 0;
+        cand.push_back({true, in.mahalanobis2, k, it->second.landmark, upd});
+        if (ranged) ++res.consistent;
+        continue;
+      }
+      if (d2 <= 0.0 || ++it->second.failures >= o_.label_max_failures) {
+        labels_.erase(it);
+      } else {
+        continue;
       }
     }
     if (ranged && best_l >= 0 && best <= 0.0) ++res.consistent;
