@@ -27,12 +27,8 @@ cmake -S . -B build-clang -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSELFLOC_UNIT_TESTS_ONLY=ON -DSELFLOC_WERROR=ON -DSELFLOC_SANITIZE=ON \
   -DSELFLOC_FUZZ=ON -DSELFLOC_WITH_PCL=OFF
 cmake --build build-clang -j "$JOBS"
-# Two accuracy tests of the omni camera are left to stage 1: under clang their figures differ
-# (cone distance error 1.6% against 1%, the cluttered drive's track lost), which issue 13 follows; the
-# sanitizers still run their code in the other omni tests.
 (cd build-clang && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --output-on-failure -L unit -j "$JOBS" \
-  -E 'OmniRadialEdges.ConeMirrorMeetsTheAcceptanceOnRenderedFrames|OmniLocalizer.TwoRoomDriveWithClutterAndMissesStaysWithinTargets')
+  ctest --output-on-failure -L unit -j "$JOBS")
 done_stage
 
 stage "fuzzing each reader for ${FUZZ_SECONDS:-20} s"

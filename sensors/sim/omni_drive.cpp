@@ -57,9 +57,13 @@ OmniDrive planOmniDrive(const OmniPlan& plan, const OmniDriveOptions& opt) {
     }
     const Pose2 inc = d.truth[k - 1].inverse() * d.truth[k];
     const double dist = inc.translation().norm();
-    const Pose2 noisy((1.0 + opt.odometry_scale_error) * inc.x + (opt.odometry_noise_m > 0 ? nm(rng) : 0.0),
-                      (1.0 + opt.odometry_scale_error) * inc.y + (opt.odometry_noise_m > 0 ? nm(rng) : 0.0),
-                      inc.theta + opt.odometry_yaw_drift_rad_per_m * dist + (opt.odometry_noise_rad > 0 ? nr(rng) : 0.0));
+    // The draws in a fixed order (heading, y, x: GCC's order of the constructor's arguments, which the
+    // language leaves unspecified; clang's differed, so the same seed gave another drive).
+    const double n_theta = opt.odometry_noise_rad > 0 ? nr(rng) : 0.0;
+    const double n_y = opt.odometry_noise_m > 0 ? nm(rng) : 0.0;
+    const double n_x = opt.odometry_noise_m > 0 ? nm(rng) : 0.0;
+    const Pose2 noisy((1.0 + opt.odometry_scale_error) * inc.x + n_x, (1.0 + opt.odometry_scale_error) * inc.y + n_y,
+                      inc.theta + opt.odometry_yaw_drift_rad_per_m * dist + n_theta);
     d.odometry.push_back(d.odometry.back() * noisy);
   }
   return d;

@@ -175,7 +175,10 @@ std::vector<Pose2> randomFreePoses(const OmniPlan& plan, int count, std::uint64_
   std::vector<Pose2> poses;
   for (long tries = 0; static_cast<int>(poses.size()) < count; ++tries) {
     if (tries > 100000L * (count + 1)) throw InvalidArgument("randomFreePoses: the plan leaves no free room");
-    const Vec2 p(ux(rng), uy(rng));
+    // y before x: GCC's order of the two arguments, which the language leaves unspecified (clang's
+    // differed, so the same seed gave other poses).
+    const double py = uy(rng), px = ux(rng);
+    const Vec2 p(px, py);
     const double th = ut(rng);
     bool free = true;
     for (const auto& w : plan.walls) free = free && segDist(p, w.a, w.b) >= clearance_m;

@@ -140,9 +140,12 @@ inline std::vector<Frame> simulate(const World& w, const std::vector<Pose2>& tru
     if (k > 0) {
       const Pose2 inc = k == carried_at ? Pose2() : relativePose(truth[k - 1], truth[k]);
       const double len = std::hypot(inc.x, inc.y);
-      const Pose2 noisy(inc.x * on.scale + on.trans_sigma_per_m * len * N(rng),
-                        inc.y * on.scale + on.trans_sigma_per_m * len * N(rng),
-                        inc.theta + on.yaw_drift_per_m * len + on.rot_sigma_rad * N(rng));
+      // The draws in a fixed order (heading, y, x: the order GCC evaluated the constructor's arguments
+      // in); inside one call's arguments the order is unspecified, and clang's differed: another drive.
+      const double n_theta = N(rng), n_y = N(rng), n_x = N(rng);
+      const Pose2 noisy(inc.x * on.scale + on.trans_sigma_per_m * len * n_x,
+                        inc.y * on.scale + on.trans_sigma_per_m * len * n_y,
+                        inc.theta + on.yaw_drift_per_m * len + on.rot_sigma_rad * n_theta);
       odo = odo * noisy;
     }
     f.odometry = odo;

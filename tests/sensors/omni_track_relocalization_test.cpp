@@ -26,7 +26,8 @@ std::vector<Pose2> freePoses(int n, unsigned seed) {
   std::uniform_real_distribution<double> X(0.4, 9.6), Y(0.4, 3.6), T(-std::numbers::pi, std::numbers::pi);
   std::vector<Pose2> out;
   while (static_cast<int>(out.size()) < n) {
-    const Pose2 p(X(rng), Y(rng), T(rng));
+    const double t = T(rng), y = Y(rng), x = X(rng);  // a fixed order (arguments' is unspecified)
+    const Pose2 p(x, y, t);
     if (std::abs(p.x - 5.0) < 0.4) continue;                                           // the dividing wall
     if (p.x > 1.9 && p.x < 3.0 && p.y > 1.5 && p.y < 2.4) continue;                    // the pillars
     if (p.x > 7.0 && p.x < 8.1 && p.y > 1.9 && p.y < 2.8) continue;

@@ -51,8 +51,9 @@ RenderedDriveResult renderedDrive(const OmniSensor& sensor, unsigned seed) {
   for (std::size_t k = 1; k < truth.size(); ++k) {
     const Pose2 inc = relativePose(truth[k - 1], truth[k]);
     const double len = std::hypot(inc.x, inc.y);
-    odo.push_back(odo.back() * Pose2(inc.x * 1.03 + 0.01 * len * N(rng), inc.y * 1.03 + 0.01 * len * N(rng),
-                                     inc.theta + 0.02 * len + 0.002 * N(rng)));
+    const double n_theta = N(rng), n_y = N(rng), n_x = N(rng);  // a fixed order (arguments' is unspecified)
+    odo.push_back(odo.back() * Pose2(inc.x * 1.03 + 0.01 * len * n_x, inc.y * 1.03 + 0.01 * len * n_y,
+                                     inc.theta + 0.02 * len + 0.002 * n_theta));
   }
   RadialEdgeDetector det(sensor);
   OmniLocalizer loc(landmarks, truth.front());
