@@ -50,11 +50,6 @@ class FramePool {
   }
   ~FramePool() { stop(); }
   int size() const { return static_cast<int>(workers_.size()); }
-  // Nothing queued and no worker running a task.
-  bool idle() const {
-    std::lock_guard lock(mu_);
-    return queue_.empty() && running_ == 0;
-  }
   void submit(std::function<void()> f) {
     {
       std::lock_guard lock(mu_);
@@ -83,15 +78,11 @@ class FramePool {
         if (queue_.empty()) return;
         f = std::move(queue_.front());
         queue_.pop_front();
-        ++running_;
       }
       f();
-      std::lock_guard lock(mu_);
-      --running_;
     }
   }
-  mutable std::mutex mu_;
-  int running_ = 0;
+  std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::function<void()>> queue_;
   bool stopping_ = false;
@@ -202,7 +193,7 @@ struct LocalizationServer::Impl {
       std::lock_guard lock(bg->mu);
       if (bg->running || bg->ready) return false;  // this stream's background job comes first
     }
-    return relocalize_pool.idle();
+    return relocalizing.load() == 0;
   }
 
   // Tracks the frame, or answers it LOST and starts its relocalization in the background (unless one
@@ -231,12 +222,14 @@ struct LocalizationServer::Impl {
     toProto(lost, out);
     if (!start) return;
     // The job holds copies only: it may outlive the stream (a client that goes away).
-    relocalize_pool.submit([bg, job = std::move(job), map = map, options = options.tracker] {
+    ++relocalizing;
+    relocalize_pool.submit([this, bg, job = std::move(job), map = map, options = options.tracker] {
       std::optional<SessionEstimate> r;
       try {
         r = runRelocalization(*map, job, options);
       } catch (const std::exception&) {
       }
+      --relocalizing;
       std::lock_guard lock(bg->mu);
       bg->result = std::move(r);
       bg->job = job;
@@ -275,6 +268,10 @@ struct LocalizationServer::Impl {
   std::shared_ptr<const ServiceMap> map;
   ServerOptions options;
   MapName name;
+  // Stream relocalizations submitted and not yet computed (both kinds): none means a frame that needs
+  // one may wait for it without waiting behind another (waitForRelocalization). Declared
+  // before the pools, whose tasks count it down.
+  std::atomic<int> relocalizing{0};
   FramePool pool;             // tracking, and everything else
   FramePool relocalize_pool;  // relocalizations of streams
   Service service;
@@ -373,8 +370,10 @@ class StreamReactor final : public grpc::ServerBidiReactor<ByteBuffer, ByteBuffe
     std::optional<SessionFrame> later;
     impl_.answer(&bytes, nullptr, &session_, &answer_, received, &later, background_);
     if (later) {
+      ++impl_.relocalizing;
       impl_.relocalize_pool.submit([this, frame = std::move(*later), received] {
         impl_.finishRelocalization(&session_, frame, &answer_, received);
+        --impl_.relocalizing;  // before the answer goes out: the robot's next frame may come at once
         write();
       });
       return;

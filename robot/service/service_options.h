@@ -72,9 +72,9 @@ struct ServerOptions {
   // many robots starting at once is what sets the latency percentiles. false: the frame waits for
   // its relocalization (every frame's answer is as good as it can be; replays as fast as possible).
   bool relocalize_async = true;
-  // With relocalize_async: a frame still waits for its relocalization when the relocalization
-  // threads are idle (nothing queued or running), since then waiting holds up no other robot; a
-  // robot that starts alone gets its fix on its third frame rather than a frame or two later.
+  // With relocalize_async: a frame still waits for its relocalization when no other relocalization
+  // is queued or running, since then waiting holds up no other robot; a robot that starts alone gets
+  // its fix on its third frame rather than a frame or two later.
   bool relocalize_wait_when_idle = true;
   // A frame larger than this (bytes on the wire) or with more rays is answered INVALID_ARGUMENT and
   // the stream stays up. gRPC itself refuses messages above max_receive_bytes (the stream ends with
