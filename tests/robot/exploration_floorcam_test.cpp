@@ -17,7 +17,7 @@ namespace {
 sim::FloorPlan room() {
   sim::FloorPlan p;
   const Vec2 c[4] = {{0, 0}, {12, 0}, {12, 2}, {0, 2}};
-  for (int k = 0; k < 4; ++k) p.walls.push_back(Segment(c[k], c[(k + 1) % 4]));
+  for (int k = 0; k < 4; ++k) p.walls.push_back(Segment{c[k], c[(k + 1) % 4]});
   return p;
 }
 
