@@ -56,7 +56,12 @@ class Reader {
   void finish() const {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
+      // A key may itself be a map or a list in YAML (`? a: b`); no knob is named so.
+      if (!kv.first.IsScalar())
+        throw ParseError(name_, lineOf(kv.first), (prefix_.empty() ? std::string("a top-level key")
+                                                                      : "a key under '" + prefix_.substr(0, prefix_.size() - 1) + "'") +
+                                                      " that is not a plain name");
+      const std::string key = kv.first.Scalar();
       if (!seen_.count(key)) throw ParseError(name_, lineOf(kv.first), "unknown key '" + prefix_ + key + "'");
     }
   }
