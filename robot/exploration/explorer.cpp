@@ -18,7 +18,7 @@
 #include "engine/points/point_map.h"
 #include "robot/exploration/coverage.h"
 #include "robot/exploration/frontiers.h"
-#include "engine/vision/floor_projection.h"
+#include "engine/vision/floor_calibration_error.h"
 #include "sensors/floorcam/calibration.h"
 #include "sensors/floorcam/floor_analysis.h"
 #include "sensors/floorcam/floor_mapping.h"
@@ -70,10 +70,10 @@ std::vector<Vec2> convexHull(std::vector<Vec2> p) {
 }
 
 // The floor camera of a run: its model, the calibration estimated from rendered views of the white
-// square (CAMERA.md), the true one, and the analyzer that keeps its buffers between frames.
+// square (CAMERA.md), its error against the true one, and the analyzer that keeps its buffers between frames.
 struct FloorCamera {
   sim::FloorCameraModel model;
-  vision::FloorCalibration calibration, truth;
+  vision::FloorCalibration calibration;
   floorcam::FloorAnalyzer analyzer;
   sim::FloorScene scene;  // the plan's walls and boxes
   double calib_err_m = 0;
@@ -95,17 +95,7 @@ std::unique_ptr<FloorCamera> setUpFloorCamera(const sim::FloorPlan& plan, const 
     views.push_back({"view " + std::to_string(i), sq->vertices_px, seq.robot_poses_world[i]});
   }
   cam->calibration = floorcam::calibrateFloorCamera(views, cam->model.width, cam->model.height).calibration;
-  cam->truth = seq.truth;
-  // CAMERA.md's acceptance figure: floor points within 2 m ahead, through the true pixels and back.
-  for (int ix = 0; ix <= 20; ++ix)
-    for (int iy = -20; iy <= 20; ++iy) {
-      const Vec2 p(0.1 * ix, 0.1 * iy);
-      if (p.norm() > 2.0) continue;
-      const auto px = vision::projectToPixel(seq.truth, p);
-      if (!px || px->x() < 0 || px->y() < 0 || px->x() > cam->model.width - 1 || px->y() > cam->model.height - 1) continue;
-      const auto back = vision::pixelToFloor(cam->calibration, *px);
-      cam->calib_err_m = std::max(cam->calib_err_m, back ? (*back - p).norm() : 1e9);
-    }
+  cam->calib_err_m = vision::floorCalibrationError(seq.truth, cam->calibration).max_m;  // CAMERA.md's acceptance
   cam->scene = sim::FloorScene::fromPlan(plan);
   return cam;
 }
